@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(alongside VERSION 0.1.0 LANGUAGES CXX)
+
+# Project-prefixed options (spdlog style).
+option(ALONGSIDE_BUILD_TESTS "Build the unit, scenario and integration tests" ON)
+option(ALONGSIDE_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+option(ALONGSIDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ALONGSIDE_WERROR "Treat warnings as errors on our targets" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# alongside_target_options(<target>): warnings (as errors) and sanitizers, per target.
+function(alongside_target_options target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion -Wnon-virtual-dtor)
+  if(ALONGSIDE_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(ALONGSIDE_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=all)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+add_subdirectory(common)
+add_subdirectory(services)
+
+if(ALONGSIDE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

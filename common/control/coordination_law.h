@@ -1,0 +1,88 @@
+#pragma once
+// What every coordination scheme (observer-controller, Ch. 3; virtual vehicle, Ch. 4) takes
+// and returns. A service or the simulator calls step() once per control period with the
+// newest measurements; the returned body-frame thrust is held until the next call.
+//
+// Frames and units: *_n are NED (m, m, rad or their rates), *_b body (N, N, N m). Headings
+// may arrive wrapped (compass angles); every scheme unwraps them before they enter an
+// observer (coordination.md sec. 10) and reports continuous angles.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string_view>
+
+#include "common/control/reference_vehicle.h"
+
+namespace alongside::control {
+
+/// Measurements available at one control step.
+struct CoordinationMeasurements {
+  /// Time the measurements were taken, s.
+  double t_s = 0.0;
+  /// Fresh leader pose report x_m (N m, E m, heading rad), or none this step: the estimator
+  /// then predicts without correction (innovation zero, the predicted error replaces the
+  /// measured one in the K_p e terms).
+  std::optional<Eigen::Vector3d> leader_eta_n;
+  /// Follower pose x (N m, E m, heading rad).
+  Eigen::Vector3d follower_eta_n = Eigen::Vector3d::Zero();
+  /// Follower NED velocity x_dot (m/s, m/s, rad/s); required by state-feedback schemes.
+  std::optional<Eigen::Vector3d> follower_eta_dot_n;
+};
+
+/// What a scheme knows after a step, at the step's time (all NED).
+struct CoordinationEstimates {
+  /// Reference pose used: measured x_r, or predicted when no leader report came.
+  Eigen::Vector3d x_r_n = Eigen::Vector3d::Zero();
+  /// Estimated reference velocity x_dot_r_hat and acceleration x_ddot_r_hat.
+  Eigen::Vector3d x_dot_r_hat_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d x_ddot_r_hat_n = Eigen::Vector3d::Zero();
+  /// Synchronization error e = x - x_r (from the measurements), its estimate e_hat and the
+  /// estimation error e_tilde = e - e_hat.
+  Eigen::Vector3d e_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_hat_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_tilde_n = Eigen::Vector3d::Zero();
+  /// Scheme-specific velocity-level state: s_hat (state feedback) or e_dot_hat (output
+  /// feedback) for the observer-controller.
+  Eigen::Vector3d s_hat_n = Eigen::Vector3d::Zero();
+  /// Follower estimates x_hat, x_dot_hat (output feedback; equal to the measurements else).
+  Eigen::Vector3d x_hat_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d x_dot_hat_n = Eigen::Vector3d::Zero();
+  /// Whether this step had a fresh leader report.
+  bool leader_fresh = false;
+};
+
+/// The thrust to hold over the coming step and the estimates behind it.
+struct CoordinationCommand {
+  /// Body-frame thrust (N, N, N m), before any actuator saturation.
+  Eigen::Vector3d tau_b = Eigen::Vector3d::Zero();
+  /// The same in NED, R(psi_k) tau_b.
+  Eigen::Vector3d tau_n = Eigen::Vector3d::Zero();
+  CoordinationEstimates estimates;
+};
+
+/// How the continuous-time law is turned into a sampled controller.
+enum class Discretization {
+  /// The law is evaluated over the coming step by RK4 on the joint estimator and predicted-
+  /// measurement dynamics (the measurement is predicted with the control model from x_k and
+  /// the estimator state: causal), and the applied thrust is the RK4-weighted average of the
+  /// stage thrusts. Removes the L_2 V T / 2 bias of holding the measurement (sec. 8b).
+  kRk4Averaged,
+  /// Measurement held constant across the step, law evaluated at t_k, estimator advanced by
+  /// RK4 with the held measurement. The textbook sampled form, kept for comparison.
+  kMeasurementHold,
+};
+
+class CoordinationLaw {
+ public:
+  virtual ~CoordinationLaw() = default;
+  /// Advances the scheme by one control step of dt_s seconds.
+  /// @throws std::invalid_argument for dt_s <= 0, non-finite inputs, or a missing follower
+  ///         velocity in a state-feedback scheme.
+  virtual CoordinationCommand step(const CoordinationMeasurements& m, double dt_s) = 0;
+  /// Changes the desired offset from the leader (takes effect at the next step).
+  virtual void set_reference(const ReferenceOffset& offset) = 0;
+  virtual std::string_view scheme() const = 0;    ///< "observer_controller" | "virtual_vehicle"
+  virtual std::string_view feedback() const = 0;  ///< "state" | "output"
+};
+
+}  // namespace alongside::control

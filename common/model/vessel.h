@@ -1,0 +1,103 @@
+#pragma once
+// 3-DOF surface vessel (thesis Sec. 2.2, App. E).
+//
+// Body frame (2.48):  M nu_dot + C(nu) nu + D(nu) nu = tau_b
+//   M = [[m11, 0, 0], [0, m22, m23], [0, m23, m33]]
+//   C(nu) = [[0, 0, -(m22 v + m23 r)], [0, 0, m11 u], [m22 v + m23 r, -m11 u, 0]]
+//   D(nu) = D_L + D_N(nu)
+// NED frame (2.51)-(2.52), x = eta_n = [N, E, psi], x_dot = R(psi) nu_b:
+//   M*(x) = R M R^T,  C*(x, x_dot) = R [C(nu) - M S(r)] R^T,  D*(x, x_dot) = R D(nu) R^T,
+//   tau* = R tau_b,  g = 0.
+// Units: N, E in m; psi in rad; u, v in m/s; r in rad/s; tau_X, tau_Y in N; tau_N in N m.
+
+#include <Eigen/Core>
+#include <string>
+
+#include "common/model/euler_lagrange.h"
+
+namespace alongside::model {
+
+/// Nonlinear damping coefficients of D_N(nu) (App. E.3.1):
+///   d11 = x_u |u| + x_uu u^2
+///   d22 = y_v |v| + y_r |r|,   d23 = y_v_r |v| + y_r_r |r|
+///   d32 = n_v |v| + n_r |r|,   d33 = n_v_r |v| + n_r_r |r|
+struct NonlinearDamping {
+  double x_u = 0.0, x_uu = 0.0;
+  double y_v = 0.0, y_r = 0.0, y_v_r = 0.0, y_r_r = 0.0;
+  double n_v = 0.0, n_r = 0.0, n_v_r = 0.0, n_r_r = 0.0;
+};
+
+/// Body-frame thrust limits |tau_X| <= surge_n, |tau_Y| <= sway_n, |tau_N| <= yaw_nm.
+struct ThrustLimits {
+  double surge_n = 2.0;
+  double sway_n = 1.5;
+  double yaw_nm = 1.5;
+};
+
+/// Parameters of a 3-DOF vessel model.
+struct VesselParameters {
+  std::string name;
+  /// Rigid-body plus added mass, body frame (kg, kg m, kg m^2). Symmetric, m12 = m13 = 0.
+  Eigen::Matrix3d mass_b;
+  /// Linear damping D_L, body frame.
+  Eigen::Matrix3d linear_damping_b;
+  NonlinearDamping nonlinear;
+  /// Actuator limits of the real ship.
+  ThrustLimits thrust_limits;
+};
+
+/// Cybership II, 1:70 supply-vessel model (App. E.3.1): 1.255 m, 23.8 kg.
+VesselParameters cybership_ii();
+/// Cybership III, 1:30 main-ship model (App. E.3.2): 2.27 m, ~75 kg, linear damping only.
+VesselParameters cybership_iii();
+
+/// Control-model errors (Sec. 5.3, (E.1)-(E.3)): every parameter of M, D_L and D_N scaled by
+/// `parameter_scale`; `linear_damping_only` drops D_N.
+VesselParameters with_model_errors(VesselParameters p, double parameter_scale,
+                                   bool linear_damping_only);
+
+/// Body-frame model of one vessel, and its NED-frame Euler-Lagrange form.
+class VesselModel final : public EulerLagrangeModel<3> {
+ public:
+  explicit VesselModel(VesselParameters params);
+
+  const VesselParameters& parameters() const { return params_; }
+
+  // --- Body frame (2.48) ---
+  /// C(nu) built from M (skew-symmetric).
+  Eigen::Matrix3d coriolis_b(const Eigen::Vector3d& nu_b) const;
+  /// D(nu) = D_L + D_N(nu).
+  Eigen::Matrix3d damping_b(const Eigen::Vector3d& nu_b) const;
+  /// nu_dot = M^-1 (tau_b + w_b - C(nu_r) nu_r - D(nu_r) nu_r), with nu_r = nu_b - nu_c_b the
+  /// velocity relative to the water (nu_c_b: current in body axes; zero for still water).
+  Eigen::Vector3d body_acceleration(const Eigen::Vector3d& nu_b, const Eigen::Vector3d& tau_b,
+                                    const Eigen::Vector3d& nu_c_b = Eigen::Vector3d::Zero()) const;
+  /// Kinetic energy 1/2 nu^T M nu, J.
+  double kinetic_energy(const Eigen::Vector3d& nu_b) const;
+
+  // --- NED frame (2.51)-(2.52) ---
+  Matrix inertia(const Vector& eta_n) const override;
+  Matrix coriolis(const Vector& eta_n, const Vector& eta_dot_n) const override;
+  Matrix damping(const Vector& eta_n, const Vector& eta_dot_n) const override;
+  Vector gravity(const Vector& eta_n) const override;
+  Vector inertia_times(const Vector& eta_n, const Vector& v_n) const override;
+  Vector inertia_inverse_times(const Vector& eta_n, const Vector& v_n) const override;
+  Vector coriolis_damping_times(const Vector& eta_n, const Vector& eta_dot_n,
+                                const Vector& v_n) const override;
+  Terms terms(const Vector& eta_n, const Vector& eta_dot_n) const override;
+  Vector actuator_from_generalized(const Vector& eta_n, const Vector& tau_n) const override;
+  Vector generalized_from_actuator(const Vector& eta_n, const Vector& tau_b) const override;
+
+ private:
+  Eigen::Vector3d damping_times_b(const Eigen::Vector3d& nu_b, const Eigen::Vector3d& v_b) const;
+  Eigen::Vector3d coriolis_times_b(const Eigen::Vector3d& nu_b, const Eigen::Vector3d& v_b) const;
+
+  VesselParameters params_;
+  Eigen::Matrix3d mass_inverse_b_;
+  bool has_nonlinear_damping_;
+};
+
+/// Saturates body-frame thrust per axis. @return true if any axis was clipped.
+bool saturate(Eigen::Vector3d& tau_b, const ThrustLimits& limits);
+
+}  // namespace alongside::model

@@ -1,0 +1,140 @@
+#include "common/sim/scenario_setup.h"
+
+#include <cmath>
+#include <string>
+
+#include "common/config/scenario_loader.h"
+
+namespace alongside::sim {
+namespace {
+
+Eigen::Vector3d vec(const config::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+Eigen::Vector3d pose(const config::Pose& p) { return {p.north_m(), p.east_m(), p.heading_rad()}; }
+
+Eigen::Vector3d body_velocity(const config::BodyVelocity& v) {
+  return {v.surge_m_s(), v.sway_m_s(), v.yaw_rate_rad_s()};
+}
+
+model::VesselParameters vessel(config::VesselModel m, const char* field) {
+  switch (m) {
+    case config::CYBERSHIP_II:
+      return model::cybership_ii();
+    case config::CYBERSHIP_III:
+      return model::cybership_iii();
+    default:
+      throw config::ConfigError(std::string(field) + ": no vessel model given", "", 0, field);
+  }
+}
+
+std::optional<model::ThrustLimits> limits(const config::ThrustLimits& l) {
+  if (!l.enabled()) return std::nullopt;
+  return model::ThrustLimits{l.surge_n(), l.sway_n(), l.yaw_nm()};
+}
+
+model::SinusoidalSignal signal(const config::Vec3& mean, const config::Vec3& amplitude,
+                               double frequency_rad_s) {
+  return {vec(mean), vec(amplitude), frequency_rad_s};
+}
+
+control::ManoeuvrePlan plan(const config::Leader& leader, const Eigen::Vector3d& eta0,
+                            double speed0) {
+  control::ManoeuvrePlan p(eta0, speed0);
+  for (const config::Manoeuvre& m : leader.plan()) {
+    switch (m.kind_case()) {
+      case config::Manoeuvre::kSine:
+        p.add(control::SineSegment{m.sine().duration_s(), m.sine().speed_m_s(),
+                                   m.sine().amplitude_m(), m.sine().frequency_rad_s(),
+                                   m.sine().phase_rad()});
+        break;
+      case config::Manoeuvre::kStraight:
+        p.add(control::StraightSegment{
+            m.straight().duration_s(),
+            m.straight().has_speed_m_s() ? std::optional<double>(m.straight().speed_m_s())
+                                         : std::nullopt});
+        break;
+      case config::Manoeuvre::kTurn:
+        p.add(control::TurnSegment{m.turn().duration_s(), m.turn().rate_rad_s()});
+        break;
+      case config::Manoeuvre::kSpeedChange:
+        p.add(control::SpeedChangeSegment{m.speed_change().duration_s(),
+                                          m.speed_change().to_speed_m_s()});
+        break;
+      case config::Manoeuvre::kHold:
+        p.add(control::HoldSegment{m.hold().duration_s()});
+        break;
+      case config::Manoeuvre::KIND_NOT_SET:
+        break;
+    }
+  }
+  return p;
+}
+
+}  // namespace
+
+SimulationSetup setup_from_config(const config::Scenario& sc) {
+  SimulationSetup s;
+  s.scenario_id = sc.id();
+  s.duration_s = sc.duration_s();
+  s.control_rate_hz = sc.control_rate_hz();
+  s.plant_rate_hz = sc.plant_rate_hz();
+  s.seed = sc.seed();
+
+  const config::Leader& leader = sc.leader();
+  s.leader_params = vessel(leader.model(), "leader.model");
+  s.leader_initial.eta_n = pose(leader.initial_pose());
+  s.leader_initial.nu_b = body_velocity(leader.initial_velocity());
+  s.leader_plan = plan(leader, s.leader_initial.eta_n, s.leader_initial.nu_b.head<2>().norm());
+  s.leader_autopilot.kp = config::GainMatrix(leader.autopilot().kp());
+  s.leader_autopilot.kd = config::GainMatrix(leader.autopilot().kd());
+  s.leader_thrust_limits = limits(leader.autopilot().thrust_limits());
+
+  const config::Follower& follower = sc.follower();
+  s.follower_params = vessel(follower.model(), "follower.model");
+  s.follower_initial.eta_n = pose(follower.initial_pose());
+  s.follower_initial.nu_b = body_velocity(follower.initial_velocity());
+  s.follower_thrust_limits = limits(follower.thrust_limits());
+
+  s.reference = {sc.reference().distance_m(), sc.reference().bearing_rad(),
+                 sc.reference().heading_offset_rad()};
+
+  const config::Coordination& c = sc.coordination();
+  s.scheme = c.scheme() == config::VIRTUAL_VEHICLE ? Scheme::kVirtualVehicle
+                                                   : Scheme::kObserverController;
+  s.feedback = c.feedback() == config::OUTPUT ? Feedback::kOutput : Feedback::kState;
+  const config::Gains& g = c.gains();
+  s.gains.kp = config::GainMatrix(g.kp());
+  s.gains.kd = config::GainMatrix(g.kd());
+  s.gains.l1 = config::GainMatrix(g.l1());
+  s.gains.l2 = config::GainMatrix(g.l2());
+  if (g.has_lambda()) s.gains.lambda = config::GainMatrix(g.lambda());
+  if (c.has_estimator()) {
+    if (c.estimator().has_initial_pose()) {
+      s.estimator_initial.follower_pose_guess_n = pose(c.estimator().initial_pose());
+    } else {
+      s.estimator_initial.follower_pose_guess_n = s.follower_initial.eta_n;
+    }
+    s.estimator_initial.velocity_n = vec(c.estimator().initial_velocity_n());
+  } else {
+    s.estimator_initial.follower_pose_guess_n = s.follower_initial.eta_n;
+  }
+
+  s.control_model_scale = sc.control_model().parameter_scale();
+  s.control_model_linear_damping_only = sc.control_model().linear_damping_only();
+
+  const config::Environment& env = sc.environment();
+  s.environment.current.signal_n = signal(env.current().mean_n(), env.current().amplitude_n(),
+                                          env.current().frequency_rad_s());
+  s.environment.bias_b =
+      signal(env.bias().mean_b(), env.bias().amplitude_b(), env.bias().frequency_rad_s());
+  s.environment.bias_noise_sigma_b = vec(env.bias().noise_sigma_b());
+  s.environment.bias_clip_sigmas = env.bias().noise_clip_sigmas();
+  s.environment.measurement_n = signal(config::Vec3{}, env.measurement().amplitude_n(),
+                                       env.measurement().frequency_rad_s());
+  s.environment.measurement_sigma_n = vec(env.measurement().noise_sigma_n());
+  s.environment.velocity_measurement_sigma_n = vec(env.measurement().velocity_noise_sigma_n());
+  s.environment.measurement_clip_sigmas = env.measurement().noise_clip_sigmas();
+  return s;
+}
+
+}  // namespace alongside::sim

@@ -1,0 +1,203 @@
+// alongside-sim: runs one scenario closed loop in a single process, as fast as it can.
+//
+//   alongside-sim [SCENARIO] [--set path=value ...] [--csv FILE] [--summary-json FILE|-]
+//                 [--steady-from S] [--plot DIR]
+//
+// SCENARIO is a builtin id (t3.1, t3.2, t3.3, t5.1) or a .pbtxt / .json file; default t5.1.
+// Exit codes: 0 run finished and finite; 1 bad command line or scenario; 2 the run produced a
+// non-finite signal (the summary says which and when, "finite": false); 3 an output could not
+// be written; 4 interrupted by SIGINT/SIGTERM (outputs so far are written).
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/config/scenario_loader.h"
+#include "common/sim/output.h"
+#include "common/sim/scenario_setup.h"
+#include "common/sim/simulation.h"
+#include "services/sim/plot.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int /*sig*/) { g_stop.store(true); }
+
+enum ExitCode : int { kOk = 0, kBadInput = 1, kNonFinite = 2, kOutputError = 3, kInterrupted = 4 };
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace alongside;
+  CLI::App app{
+      "alongside-sim: closed-loop leader-follower simulation of one scenario (no DDS),\n"
+      "deterministic for a seed. SCENARIO is a builtin id or a .pbtxt/.json file."};
+  std::string scenario_arg = "t5.1";
+  std::vector<std::string> overrides;
+  std::string csv_path, summary_path, plot_dir, log_level = "info";
+  std::optional<double> steady_from;
+  bool list = false, help_config = false;
+  std::string print_id;
+  app.add_option("scenario", scenario_arg,
+                 "Builtin scenario id (" + [] {
+                   std::string ids;
+                   for (const auto& id : config::BuiltinScenarioIds()) ids += (ids.empty() ? "" : ", ") + id;
+                   return ids;
+                 }() + ") or a scenario file (.pbtxt, .txtpb, .json)")
+      ->capture_default_str();
+  app.add_option("--set", overrides,
+                 "Override one field by its path, e.g. --set reference.distance_m=3 "
+                 "(repeatable; see --help-config)");
+  app.add_option("--csv", csv_path, "Write the time series (one row per control step) to FILE");
+  app.add_option("--summary-json", summary_path, "Write the run summary as JSON to FILE, or - for stdout");
+  app.add_option("--steady-from", steady_from,
+                 "Start of the steady-state window, s (default: half the duration)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--plot", plot_dir, "Render the thesis-style figures (PNG and SVG) into DIR with gnuplot");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  app.add_flag("--list-scenarios", list, "List the builtin scenario ids and exit");
+  app.add_option("--print-scenario", print_id,
+                 "Print a builtin scenario in text format (a complete example config) and exit");
+  app.add_flag("--help-config", help_config,
+               "Describe every scenario field (unit, range, default) and the --set syntax, and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kBadInput;
+  }
+
+  auto logger = spdlog::stderr_color_mt("alongside-sim");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  if (list) {
+    for (const auto& id : config::BuiltinScenarioIds()) std::cout << id << '\n';
+    return kOk;
+  }
+  if (help_config) {
+    std::cout << config::DescribeSchema();
+    return kOk;
+  }
+  try {
+    if (!print_id.empty()) {
+      std::cout << config::BuiltinScenarioText(print_id);
+      return kOk;
+    }
+  } catch (const config::ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return kBadInput;
+  }
+
+  config::Scenario scenario;
+  sim::SimulationSetup setup;
+  try {
+    scenario = config::LoadScenario(scenario_arg, overrides);
+    setup = sim::setup_from_config(scenario);
+  } catch (const config::ConfigError& e) {
+    spdlog::error("scenario rejected: {}", e.what());
+    return kBadInput;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
+    return kBadInput;
+  }
+  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  // The CSV goes where asked; --plot without --csv writes it into the plot folder.
+  std::string csv_out = csv_path;
+  if (csv_out.empty() && !plot_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(plot_dir, ec);
+    csv_out = (std::filesystem::path(plot_dir) / "timeseries.csv").string();
+  }
+  std::ofstream csv_file;
+  std::unique_ptr<sim::CsvWriter> csv;
+  if (!csv_out.empty()) {
+    csv_file.open(csv_out);
+    if (!csv_file) {
+      spdlog::error("cannot open --csv file {} for writing", csv_out);
+      return kOutputError;
+    }
+    csv = std::make_unique<sim::CsvWriter>(csv_file);
+  }
+
+  sim::RunOptions options;
+  options.steady_from_s = steady_from;
+  if (csv) options.on_sample = [&csv](const sim::Sample& s) { csv->write(s); };
+  options.should_stop = [] { return g_stop.load(); };
+
+  spdlog::info("run scenario={} scheme={} feedback={} duration_s={} control_rate_hz={} plant_rate_hz={} seed={}",
+               setup.scenario_id, setup.scheme == sim::Scheme::kObserverController ? "observer_controller" : "virtual_vehicle",
+               setup.feedback == sim::Feedback::kState ? "state" : "output", setup.duration_s,
+               setup.control_rate_hz, setup.plant_rate_hz, setup.seed);
+  sim::Summary summary;
+  try {
+    summary = sim::run(setup, options);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} cannot run: {}", setup.scenario_id, e.what());
+    return kBadInput;
+  }
+  if (csv) {
+    csv_file.flush();
+    if (!csv_file) {
+      spdlog::error("writing --csv file {} failed", csv_out);
+      return kOutputError;
+    }
+  }
+
+  int code = kOk;
+  if (!summary.finite) {
+    spdlog::error("run stopped: signal {} became non-finite at t={} s", summary.non_finite_signal,
+                  summary.non_finite_time_s);
+    code = kNonFinite;
+  } else if (summary.stopped_early) {
+    spdlog::warn("run interrupted at t={} s; outputs cover the run so far", summary.duration_s);
+    code = kInterrupted;
+  } else {
+    spdlog::info("done scenario={} settling_time_s={} steady_max_position_error_m={:.4g} "
+                 "steady_rms_position_error_m={:.4g}",
+                 setup.scenario_id,
+                 summary.settling_time_s ? std::to_string(*summary.settling_time_s) : "null",
+                 summary.max_position_error_m, summary.rms_position_error_m);
+  }
+
+  const std::string json = sim::summary_json(summary);
+  if (summary_path == "-") {
+    std::cout << json << std::endl;
+  } else if (!summary_path.empty()) {
+    std::ofstream out(summary_path);
+    out << json << '\n';
+    if (!out) {
+      spdlog::error("cannot write --summary-json file {}", summary_path);
+      return kOutputError;
+    }
+  }
+
+  if (!plot_dir.empty()) {
+    try {
+      const std::string title = setup.scenario_id + " (" + summary.scheme + ", " + summary.feedback + " feedback)";
+      for (const auto& f : sim::render_plots(csv_out, plot_dir, title, summary.steady_from_s)) {
+        spdlog::info("plot written: {}", f);
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("plotting failed: {}", e.what());
+      return kOutputError;
+    }
+  }
+  return code;
+}

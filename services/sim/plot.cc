@@ -1,0 +1,418 @@
+// Thesis-style figures of a closed-loop run (Ch. 5), drawn by gnuplot from the CSV of CsvWriter.
+//
+// Notation (NED frame, x = [n, e, psi]^T the follower pose, x_r the pose of the reference
+// vehicle, i.e. the point the follower is to hold relative to the leader):
+//   synchronization error    x - x_r,  x_dot - x_dot_r             columns err_*, err_*_dot
+//   estimation error         e_tilde = e - e_hat, with e = x - x_r  columns e_tilde_*
+//   reference-velocity error x_dot_r_hat - x_dot_r                 columns xr_dot_est_err_*
+//   thrust                   tau = [X, Y, N]^T in the body frame    columns tau_cmd_*, tau_*
+// Time figures have the transient, t0 <= t <= t_steady, in the left column and the run "after
+// settling", t >= t_steady, in the right one, autoscaled on its own so that the small
+// steady-state errors are visible (as Fig. 5.1 of the thesis).
+//
+// The figures are produced by one gnuplot script, <out_dir>/plots.gp, which is kept so that it can
+// be rerun or edited (`gnuplot plots.gp`, or `gnuplot -e "csv='other.csv'" plots.gp`). Columns
+// are addressed by name (column("err_n_m")), never by number, so the column order does not matter.
+
+#include "services/sim/plot.h"
+
+#include <spawn.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+extern char** environ;
+
+namespace alongside::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Line types of the script (Okabe-Ito colours, colour-blind safe).
+constexpr int kLtNorth = 1;  // n, and surge X
+constexpr int kLtEast = 2;   // e, and sway Y
+constexpr int kLtYaw = 3;    // psi, and yaw N
+constexpr int kLtLeader = 4;
+constexpr int kLtReference = 5;
+constexpr int kLtFollower = 6;
+
+constexpr std::array<std::string_view, 2> kFormats = {"png", "svg"};
+constexpr int kWidthPx = 1200;
+
+struct Track {
+  std::string_view prefix;  // columns <prefix>_n_m and <prefix>_e_m
+  std::string_view key;     // legend entry
+  int line_type;
+  std::string_view style;  // extra gnuplot line options
+};
+
+// Drawn in this order: the reference dashed on top of the follower that converges onto it.
+constexpr std::array<Track, 3> kTracks = {{
+    {"leader", "leader", kLtLeader, ""},
+    {"follower", "follower", kLtFollower, ""},
+    {"ref", "reference vehicle", kLtReference, " dt (8,4)"},
+}};
+
+struct Curve {
+  std::string_view column;  // CSV column name
+  std::string_view key;     // legend entry (gnuplot enhanced text)
+  int line_type;
+  bool thin_dashed = false;  // the commanded thrust under the applied one
+};
+
+struct Row {
+  std::string_view ylabel;  // enhanced text, with units; "\\n" is a line break for gnuplot
+  std::vector<Curve> curves;
+};
+
+struct TimeFigure {
+  std::string_view name;     // file stem
+  std::string_view subject;  // appended to the run title
+  int height_px;
+  std::vector<Row> rows;
+};
+
+// Figures 2-4: one row per quantity; each row has a transient and an after-settling panel.
+std::vector<TimeFigure> TimeFigures() {
+  return {
+      // Figure 2 (as Fig. 5.1 rows 1-2): synchronization errors x - x_r and x_dot - x_dot_r.
+      {"errors",
+       "synchronization errors",
+       800,
+       {{"position error x − x_r\\n(m; ψ: rad)",
+         {{"err_n_m", "n", kLtNorth}, {"err_e_m", "e", kLtEast}, {"err_psi_rad", "ψ", kLtYaw}}},
+        {"velocity error ẋ − ẋ_r\\n(m/s; ψ: rad/s)",
+         {{"err_n_dot_m_s", "n", kLtNorth},
+          {"err_e_dot_m_s", "e", kLtEast},
+          {"err_psi_dot_rad_s", "ψ", kLtYaw}}}}},
+      // Figure 3: observer estimation error e_tilde = e - e_hat, and the error of the estimated
+      // reference (leader) velocity, x_dot_r_hat - x_dot_r.
+      {"estimation",
+       "estimation errors",
+       800,
+       {{"estimation error ẽ = e − ê\\n(m; ψ: rad)",
+         {{"e_tilde_n_m", "n", kLtNorth},
+          {"e_tilde_e_m", "e", kLtEast},
+          {"e_tilde_psi_rad", "ψ", kLtYaw}}},
+        {"reference velocity\\nestimate error (m/s; ψ: rad/s)",
+         {{"xr_dot_est_err_n_m_s", "n", kLtNorth},
+          {"xr_dot_est_err_e_m_s", "e", kLtEast},
+          {"xr_dot_est_err_psi_rad_s", "ψ", kLtYaw}}}}},
+      // Figure 4: body-frame thrust tau = [X, Y, N]; the commanded thrust thin dashed under the
+      // applied one (after saturation) solid, so that saturation shows as the two parting.
+      {"thrust",
+       "thrust (body frame)",
+       900,
+       {{"surge force X (N)",
+         {{"tau_cmd_x_n", "commanded", kLtNorth, true}, {"tau_x_n", "applied", kLtNorth}}},
+        {"sway force Y (N)",
+         {{"tau_cmd_y_n", "commanded", kLtEast, true}, {"tau_y_n", "applied", kLtEast}}},
+        {"yaw moment N (N m)",
+         {{"tau_cmd_n_nm", "commanded", kLtYaw, true}, {"tau_n_nm", "applied", kLtYaw}}}}},
+  };
+}
+
+// A gnuplot single-quoted string literal holding `s`. Inside single quotes gnuplot interprets
+// nothing (no backslash escapes, no `backquote` shell substitution, no @macro expansion) except
+// '' for one quote. Control characters (which a single-quoted string cannot hold) become spaces.
+std::string GpString(std::string_view s) {
+  std::string out = "'";
+  for (const char c : s) {
+    if (c == '\'') {
+      out += "''";
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  out += '\'';
+  return out;
+}
+
+// A gnuplot floating-point literal (round-trip exact, locale independent; never an integer,
+// since gnuplot does integer arithmetic on integer literals).
+std::string GpNumber(double v) {
+  std::array<char, 64> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  std::string s(buf.data(), res.ptr);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+// Checks that the CSV header names every column the figures use (gnuplot would only warn).
+void CheckCsvHeader(const fs::path& csv, const std::vector<TimeFigure>& figures) {
+  std::ifstream in(csv);
+  std::string header;
+  if (!std::getline(in, header)) {
+    throw std::runtime_error("render_plots: cannot read the header line of " + csv.string());
+  }
+  std::vector<std::string> have;
+  std::istringstream fields(header);
+  for (std::string f; std::getline(fields, f, ',');) {
+    const auto b = f.find_first_not_of(" \t\r\"");
+    const auto e = f.find_last_not_of(" \t\r\"");
+    have.push_back(b == std::string::npos ? std::string() : f.substr(b, e - b + 1));
+  }
+  std::vector<std::string> need = {"t_s"};
+  for (const Track& tr : kTracks) {
+    need.push_back(std::string(tr.prefix) + "_n_m");
+    need.push_back(std::string(tr.prefix) + "_e_m");
+  }
+  for (const TimeFigure& fig : figures) {
+    for (const Row& row : fig.rows) {
+      for (const Curve& c : row.curves) need.emplace_back(c.column);
+    }
+  }
+  std::string missing;
+  for (const std::string& n : need) {
+    if (std::find(have.begin(), have.end(), n) == have.end()) {
+      missing += (missing.empty() ? "" : ", ") + n;
+    }
+  }
+  if (!missing.empty()) {
+    throw std::runtime_error("render_plots: " + csv.string() + " lacks the column(s) " + missing);
+  }
+}
+
+// Opens the `do for` loop over the output formats and selects terminal and output file.
+void BeginFigure(std::ostream& os, std::string_view name, int height_px) {
+  os << "do for [fmt in \"png svg\"] {\n"
+     << "  reset\n"
+     << "  set datafile separator \",\"\n"
+     << "  set key autotitle columnhead\n"
+     << "  if (fmt eq \"png\") {\n"
+     << "    set terminal pngcairo size " << kWidthPx << "," << height_px
+     << " enhanced font \"DejaVu Sans,11\"\n"
+     << "  } else {\n"
+     << "    set terminal svg size " << kWidthPx << "," << height_px
+     << " dynamic enhanced font \"DejaVu Sans,11\" background rgb \"white\"\n"
+     << "  }\n"
+     << "  set output outdir.\"/" << name << ".\".fmt\n"
+     << "  set grid lc rgb \"#d8d8d8\"\n";
+}
+
+void EndFigure(std::ostream& os) { os << "  unset output\n}\n\n"; }
+
+// Figure 1: tracks on the chart of the sea, x-axis east, y-axis north, equal scaling.
+void EmitXyFigure(std::ostream& os) {
+  os << "# ---- Figure 1: tracks of leader, reference vehicle and follower (north up) ----\n";
+  BeginFigure(os, "xy", 800);
+  os << "  set title fig_title.' — tracks' noenhanced font \",13\"\n"
+     << "  set size ratio -1\n"
+     << "  set xlabel \"east (m)\"\n"
+     << "  set ylabel \"north (m)\"\n"
+     << "  set key outside right top vertical reverse Left box opaque\n"
+     << "  plot \\\n";
+  for (const Track& tr : kTracks) {
+    os << (&tr == &kTracks.front() ? "    csv" : ", \\\n    ''") << " using \"" << tr.prefix
+       << "_e_m\":\"" << tr.prefix << "_n_m\" with lines lt " << tr.line_type << tr.style
+       << " title \"" << tr.key << "\"";
+  }
+  // Start (filled) and end (open circle) points: the first and the last data row of each track.
+  for (const bool start : {true, false}) {
+    for (const Track& tr : kTracks) {
+      os << ", \\\n    '' using \"" << tr.prefix << "_e_m\":\"" << tr.prefix << "_n_m\" every "
+         << (start ? "::0::0" : "::i_last::i_last") << " with points lt " << tr.line_type
+         << (start ? " pt 7 ps 1.5 " : " pt 6 ps 1.8 lw 2 ")
+         << (&tr != &kTracks.front() ? "notitle"
+             : start                 ? "title \"start\""
+                                     : "title \"end\"");
+    }
+  }
+  os << "\n";
+  EndFigure(os);
+}
+
+// Figures 2-4: one row per quantity, transient left, after settling right.
+void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
+  os << "# ---- Figure " << number << ": " << fig.subject
+     << " (left: transient, right: after settling) ----\n";
+  BeginFigure(os, fig.name, fig.height_px);
+  // Same left/right margins in every panel so that the columns line up; the legend only in the
+  // transient panels (top right, where the transient has decayed); the steady panels share it.
+  os << "  set lmargin 13\n"
+     << "  set rmargin 3\n"
+     << "  set key top right horizontal reverse Left opaque box samplen 2.5 width 1 font \",9\"\n"
+     << "  set offsets 0, 0, graph 0.08, graph 0.08\n"
+     << "  set format y \"%g\"\n"
+     << "  set multiplot layout " << fig.rows.size() << ",2 title fig_title.' — " << fig.subject
+     << "' noenhanced font \",13\"\n";
+  for (size_t r = 0; r < fig.rows.size(); ++r) {
+    const Row& row = fig.rows[r];
+    const bool top = r == 0, bottom = r + 1 == fig.rows.size();
+    std::string comment(row.ylabel);
+    for (auto i = comment.find("\\n"); i != std::string::npos; i = comment.find("\\n", i)) {
+      comment.replace(i, 2, " ");
+    }
+    os << "  # " << comment << "\n"
+       << "  set ylabel \"" << row.ylabel << "\"\n"
+       << (bottom ? "  set xlabel \"t (s)\"\n" : "  unset xlabel\n");
+    for (int w = 0; w < 2; ++w) {
+      const std::string lo = w == 0 ? "t0" : "t_steady", hi = w == 0 ? "t_steady" : "t_max";
+      os << (w == 0 ? "  set key\n" : "  unset key\n");
+      if (top) {
+        os << (w == 0 ? "  set title sprintf(\"transient, %g s ≤ t ≤ %g s\", t0, t_steady)\n"
+                      : "  set title sprintf(\"after settling, t ≥ %g s\", t_steady)\n");
+      } else {
+        os << "  unset title\n";
+      }
+      os << "  set xrange [" << lo << ":" << hi << "]\n"
+         << "  plot";
+      for (const Curve& c : row.curves) {
+        os << (&c == &row.curves.front() ? " csv" : ", \\\n       ''") << " using \"t_s\":(win(\""
+           << c.column << "\", " << lo << ", " << hi << ")) with lines lt " << c.line_type
+           << (c.thin_dashed ? " lw 1.2 dt (9,5)" : "") << " title \"" << c.key << "\"";
+      }
+      os << "\n";
+    }
+  }
+  os << "  unset multiplot\n";
+  EndFigure(os);
+}
+
+std::string Script(const fs::path& csv, const fs::path& out_dir, const std::string& title,
+                   double steady_from_s, const std::vector<TimeFigure>& figures) {
+  std::ostringstream os;
+  os << "# Thesis-style figures of an Alongside closed-loop run, written by alongside-sim\n"
+     << "# (services/sim/plot.cc). Rerun or edit freely; the settings below can be overridden:\n"
+     << "#   gnuplot plots.gp\n"
+     << "#   gnuplot -e \"csv='other.csv'; outdir='.'; t_steady=200\" plots.gp\n"
+     << "# Columns are addressed by name, so the column order of the CSV does not matter.\n"
+     << "# Frame NED: n north, e east, psi heading; x = [n, e, psi], x_r the reference vehicle.\n\n"
+     << "if (!exists(\"csv\")) csv = " << GpString(csv.string()) << "\n"
+     << "if (!exists(\"outdir\")) outdir = " << GpString(out_dir.string()) << "\n"
+     << "if (!exists(\"fig_title\")) fig_title = " << GpString(title) << "\n"
+     << "# Start of the steady-state (\"after settling\") window, s.\n"
+     << "if (!exists(\"t_steady\")) t_steady = " << GpNumber(steady_from_s) << "\n\n"
+     << "set encoding utf8\n"
+     << "# Okabe-Ito colours; `set linetype` survives the `reset` of each figure.\n"
+     << "set linetype " << kLtNorth << " lc rgb \"#0072B2\" lw 1.5 dt solid  # n, surge X\n"
+     << "set linetype " << kLtEast << " lc rgb \"#D55E00\" lw 1.5 dt solid  # e, sway Y\n"
+     << "set linetype " << kLtYaw << " lc rgb \"#009E73\" lw 1.5 dt solid  # psi, yaw N\n"
+     << "set linetype " << kLtLeader << " lc rgb \"#000000\" lw 1.5 dt solid  # leader\n"
+     << "set linetype " << kLtReference << " lc rgb \"#009E73\" lw 1.5 dt solid  # reference\n"
+     << "set linetype " << kLtFollower << " lc rgb \"#0072B2\" lw 1.5 dt solid  # follower\n\n"
+     << "# Time span of the run; windows: transient [t0, t_steady], after settling [t_steady, "
+        "t_max].\n"
+     << "set datafile separator \",\"\n"
+     << "set key autotitle columnhead\n"
+     << "stats csv using (column(\"t_s\")) name \"T\" nooutput\n"
+     << "t0 = T_min < 0 ? T_min : 0.0\n"
+     << "t_max = T_max\n"
+     << "i_last = T_records - 1  # index of the last data row\n"
+     << "if (t_steady <= t0 || t_steady >= t_max) {\n"
+     << "  print sprintf(\"plots.gp: t_steady = %g s is outside the run (%g s to %g s); using the "
+        "middle\", t_steady, t0, t_max)\n"
+     << "  t_steady = t0 + 0.5 * (t_max - t0)\n"
+     << "}\n"
+     << "# Column `name` inside the window lo <= t <= hi, else NaN (neither drawn nor "
+        "autoscaled).\n"
+     << "win(name, lo, hi) = (column(\"t_s\") >= lo && column(\"t_s\") <= hi) ? column(name) : "
+        "NaN\n\n";
+  EmitXyFigure(os);
+  int number = 2;
+  for (const TimeFigure& fig : figures) EmitTimeFigure(os, fig, number++);
+  return os.str();
+}
+
+// Runs `gnuplot -d <script>` (-d: default settings, no ~/.gnuplot) and waits for it; stdout and
+// stderr are inherited.
+void RunGnuplot(const fs::path& script) {
+  std::vector<std::string> args = {"gnuplot", "-d", script.string()};
+  const std::string command = "gnuplot -d " + script.string();
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) {
+    throw std::runtime_error("cannot run `" + command +
+                             "`: " + std::generic_category().message(rc) +
+                             (rc == ENOENT ? " (is gnuplot installed and on PATH?)" : ""));
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      throw std::runtime_error("waiting for `" + command +
+                               "` failed: " + std::generic_category().message(errno));
+    }
+  }
+  if (WIFEXITED(status)) {
+    const int code = WEXITSTATUS(status);
+    if (code == 0) return;
+    throw std::runtime_error("`" + command + "` failed with exit status " + std::to_string(code) +
+                             (code == 127 ? " (gnuplot not found?)" : ""));
+  }
+  if (WIFSIGNALED(status)) {
+    throw std::runtime_error("`" + command + "` was killed by signal " +
+                             std::to_string(WTERMSIG(status)));
+  }
+  throw std::runtime_error("`" + command + "` ended abnormally (wait status " +
+                           std::to_string(status) + ")");
+}
+
+}  // namespace
+
+std::vector<std::string> render_plots(const std::string& csv_path, const std::string& out_dir,
+                                      const std::string& title, double steady_from_s) {
+  if (!std::isfinite(steady_from_s)) {
+    throw std::runtime_error("render_plots: steady_from_s is not finite");
+  }
+  const fs::path csv = fs::absolute(csv_path);
+  if (!fs::is_regular_file(csv)) {
+    throw std::runtime_error("render_plots: no CSV file " + csv.string());
+  }
+  const std::vector<TimeFigure> figures = TimeFigures();
+  CheckCsvHeader(csv, figures);
+  fs::create_directories(out_dir);
+  const fs::path dir = fs::absolute(out_dir);
+
+  std::vector<std::string> outputs;
+  std::vector<std::string_view> stems = {"xy"};
+  for (const TimeFigure& fig : figures) stems.push_back(fig.name);
+  for (const std::string_view stem : stems) {
+    for (const std::string_view ext : kFormats) {
+      const fs::path file = fs::path(out_dir) / (std::string(stem) + "." + std::string(ext));
+      std::error_code ignored;
+      fs::remove(file, ignored);  // so that a stale file cannot pass for a new one
+      outputs.push_back(file.string());
+    }
+  }
+
+  const fs::path script = dir / "plots.gp";
+  {
+    std::ofstream out(script);
+    out << Script(csv, dir, title, steady_from_s, figures);
+    out.close();
+    if (!out) throw std::runtime_error("render_plots: cannot write " + script.string());
+  }
+
+  RunGnuplot(script);
+
+  for (const std::string& file : outputs) {
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec) || fs::file_size(file, ec) == 0 || ec) {
+      throw std::runtime_error("`gnuplot -d " + script.string() + "` exited with status 0 but " +
+                               file + " is missing or empty");
+    }
+  }
+  return outputs;
+}
+
+}  // namespace alongside::sim

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds everything and runs every test:
+#   1. the RelWithDebInfo build: unit, scenario and integration tests, benchmark smoke runs;
+#   2. an AddressSanitizer + UndefinedBehaviorSanitizer build of the unit tests.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build="${ALONGSIDE_BUILD_DIR:-$root/build}"
+jobs="${ALONGSIDE_JOBS:-$(nproc)}"
+
+"$root/deploy/install-deps.sh"
+
+echo "== build ($build)"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build "$build" -j "$jobs"
+echo "== tests"
+ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 600
+
+echo "== sanitizer build ($build-asan): unit tests under ASan + UBSan"
+cmake -S "$root" -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DALONGSIDE_SANITIZE=ON \
+  -DALONGSIDE_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build-asan" -j "$jobs" --target model_test control_test config_test sim_test
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir "$build-asan" -j "$jobs" -L unit --output-on-failure --timeout 600

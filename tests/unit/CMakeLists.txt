@@ -1,0 +1,5 @@
+# Unit tests mirror common/.
+add_subdirectory(model)
+add_subdirectory(control)
+add_subdirectory(config)
+add_subdirectory(sim)
