@@ -28,6 +28,11 @@ function(alongside_target_options target)
   if(ALONGSIDE_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 at -O3 reports std::string copies inside libstdc++ as overlapping memcpy
+    # (GCC bug 105329, a false positive); keep the warning off rather than -Werror on it.
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(ALONGSIDE_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                                              -fno-sanitize-recover=all)

@@ -16,9 +16,9 @@ class MeasurementFrontEnd {
   explicit MeasurementFrontEnd(const ReferenceOffset& offset) : offset_(offset) {}
 
   struct Processed {
-    Eigen::Vector3d x_n;                      ///< follower pose, heading continuous
-    std::optional<Eigen::Vector3d> x_dot_n;   ///< follower NED velocity
-    std::optional<Eigen::Vector3d> x_r_n;     ///< reference pose if a leader report came
+    Eigen::Vector3d x_n;                     ///< follower pose, heading continuous
+    std::optional<Eigen::Vector3d> x_dot_n;  ///< follower NED velocity
+    std::optional<Eigen::Vector3d> x_r_n;    ///< reference pose if a leader report came
   };
 
   /// @throws std::invalid_argument naming the field for a non-finite value, dt_s <= 0, or a

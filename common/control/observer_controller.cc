@@ -29,13 +29,6 @@ void check_spd(const Eigen::Matrix3d& k, const char* name) {
   throw std::invalid_argument(why.str());
 }
 
-// The pose `guess` with its heading moved by whole turns to within pi of `near`'s, so an
-// initial guess given as a compass angle cannot start the observer a full turn off.
-Vec3 heading_near(Vec3 guess, const Vec3& near) {
-  guess.z() = near.z() + model::wrap_to_pi(guess.z() - near.z());
-  return guess;
-}
-
 // One step of classic RK4 on a fixed-size state, with the stage outputs averaged with the
 // same weights (1, 2, 2, 1) / 6. `f(z)` returns {z_dot, output}.
 template <int N, typename F>
@@ -63,6 +56,31 @@ void check_gains(const ObserverControllerGains& g, bool need_lambda) {
   if (need_lambda) check_spd(g.lambda, "lambda");
 }
 
+ObserverControllerBase::ObserverControllerBase(
+    std::shared_ptr<const model::EulerLagrangeModel<3>> control_model,
+    const ObserverControllerGains& gains, const ReferenceOffset& offset,
+    const EstimatorInitialState& initial, Discretization discretization, bool need_lambda)
+    : model_(std::move(control_model)),
+      g_(gains),
+      front_end_(offset),
+      initial_(initial),
+      discretization_(discretization) {
+  if (!model_) throw std::invalid_argument("observer-controller: null control model");
+  check_gains(g_, need_lambda);
+}
+
+Vec3 ObserverControllerBase::initial_pose_guess(const Vec3& x_n) const {
+  Vec3 guess = initial_.follower_pose_guess_n;
+  guess.z() = x_n.z() + model::wrap_to_pi(guess.z() - x_n.z());
+  return guess;
+}
+
+void ObserverControllerBase::set_thrust(CoordinationCommand& cmd, const Vec3& x_n,
+                                        const Vec3& mean_tau_b, const Vec3& first_tau_b) const {
+  cmd.tau_b = discretization_ == Discretization::kRk4Averaged ? mean_tau_b : first_tau_b;
+  cmd.tau_n = model_->generalized_from_actuator(x_n, cmd.tau_b);
+}
+
 // ---------------------------------------------------------------------------------------
 // State feedback (Sec. 3.2)
 
@@ -87,15 +105,15 @@ struct SfLaw {
     const Terms t = m.terms(x, x_dot);
     SfOut o;
     o.e_tilde = e - e_hat;
-    const Vec3 e_hat_dot = s_hat - g.lambda * e_hat + g.l1 * o.e_tilde;                // (3.10a)
-    const Vec3 s_hat_dot = -t.inertia_inverse * (t.coriolis_damping * s_hat + g.kd * s_hat +
-                                                 g.kp * e_hat) +
-                           g.l2 * o.e_tilde;                                          // (3.10b)
-    const Vec3 y_hat_dot = x_dot - s_hat;                                             // (3.20)
-    o.x_ddot_r_hat = -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde);   // (C.14)
-    const Vec3 y_hat_ddot = o.x_ddot_r_hat - g.lambda * e_hat_dot;                    // (C.15)
-    o.tau_n = t.inertia * y_hat_ddot + t.coriolis_damping * y_hat_dot + t.gravity -
-              g.kd * s_hat - g.kp * e;                                                // (3.9)
+    const Vec3 e_hat_dot = s_hat - g.lambda * e_hat + g.l1 * o.e_tilde;  // (3.10a)
+    const Vec3 s_hat_dot =
+        -t.inertia_inverse * (t.coriolis_damping * s_hat + g.kd * s_hat + g.kp * e_hat) +
+        g.l2 * o.e_tilde;                                                           // (3.10b)
+    const Vec3 y_hat_dot = x_dot - s_hat;                                           // (3.20)
+    o.x_ddot_r_hat = -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde);  // (C.14)
+    const Vec3 y_hat_ddot = o.x_ddot_r_hat - g.lambda * e_hat_dot;                  // (C.15)
+    o.tau_n = t.inertia * y_hat_ddot + t.coriolis_damping * y_hat_dot + t.gravity - g.kd * s_hat -
+              g.kp * e;  // (3.9)
     o.tau_b = m.actuator_from_generalized(x, o.tau_n);
     o.x_dot_r_hat = y_hat_dot + g.lambda * e_hat;
     SfZ dz = SfZ::Zero();
@@ -116,14 +134,8 @@ ObserverControllerStateFeedback::ObserverControllerStateFeedback(
     std::shared_ptr<const model::EulerLagrangeModel<3>> control_model,
     const ObserverControllerGains& gains, const ReferenceOffset& offset,
     const EstimatorInitialState& initial, Discretization discretization)
-    : model_(std::move(control_model)),
-      g_(gains),
-      front_end_(offset),
-      initial_(initial),
-      discretization_(discretization) {
-  if (!model_) throw std::invalid_argument("ObserverControllerStateFeedback: null control model");
-  check_gains(g_, /*need_lambda=*/true);
-}
+    : ObserverControllerBase(std::move(control_model), gains, offset, initial, discretization,
+                             /*need_lambda=*/true) {}
 
 CoordinationCommand ObserverControllerStateFeedback::step(const CoordinationMeasurements& m,
                                                           double dt_s) {
@@ -131,7 +143,7 @@ CoordinationCommand ObserverControllerStateFeedback::step(const CoordinationMeas
   CoordinationCommand cmd;
   if (!initialised_) {
     if (!in.x_r_n) return cmd;  // nothing to coordinate to yet: zero thrust
-    state_.e_hat_n = heading_near(initial_.follower_pose_guess_n, in.x_n) - *in.x_r_n;
+    state_.e_hat_n = initial_pose_guess(in.x_n) - *in.x_r_n;
     state_.s_hat_n = initial_.velocity_n;
     initialised_ = true;
   }
@@ -145,8 +157,7 @@ CoordinationCommand ObserverControllerStateFeedback::step(const CoordinationMeas
   state_.e_hat_n = r.z.segment<3>(3);
   state_.s_hat_n = r.z.segment<3>(6);
 
-  cmd.tau_b = discretization_ == Discretization::kRk4Averaged ? r.mean_output : r.first.tau_b;
-  cmd.tau_n = model_->generalized_from_actuator(in.x_n, cmd.tau_b);
+  set_thrust(cmd, in.x_n, r.mean_output, r.first.tau_b);
   CoordinationEstimates& est = cmd.estimates;
   est.leader_fresh = in.x_r_n.has_value();
   est.e_n = e;
@@ -188,15 +199,16 @@ struct OfLaw {
     o.e_tilde = e - e_hat;
     const Vec3 x_tilde = x - x_hat;
     const Vec3 cd_kd = t.coriolis_damping * e_dot_hat + g.kd * e_dot_hat;
-    const Vec3 e_hat_dot = e_dot_hat + g.l1 * o.e_tilde;                                 // (3.34a)
-    const Vec3 e_ddot_hat = -t.inertia_inverse * (cd_kd + g.kp * e_hat) + g.l2 * o.e_tilde; // (3.34b)
-    const Vec3 x_hat_dot = x_dot_hat + g.l1 * x_tilde;                                   // (3.36a)
-    const Vec3 x_ddot_hat = -t.inertia_inverse * (cd_kd + g.kp * e) + g.l2 * x_tilde;    // (3.36b)
-    o.x_dot_r_hat = x_dot_hat - e_dot_hat;                                               // (3.38)
-    o.x_ddot_r_hat = -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde) +
-                     g.l2 * x_tilde;                                                     // (3.38)
+    const Vec3 e_hat_dot = e_dot_hat + g.l1 * o.e_tilde;  // (3.34a)
+    const Vec3 e_ddot_hat =
+        -t.inertia_inverse * (cd_kd + g.kp * e_hat) + g.l2 * o.e_tilde;                // (3.34b)
+    const Vec3 x_hat_dot = x_dot_hat + g.l1 * x_tilde;                                 // (3.36a)
+    const Vec3 x_ddot_hat = -t.inertia_inverse * (cd_kd + g.kp * e) + g.l2 * x_tilde;  // (3.36b)
+    o.x_dot_r_hat = x_dot_hat - e_dot_hat;                                             // (3.38)
+    o.x_ddot_r_hat =
+        -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde) + g.l2 * x_tilde;  // (3.38)
     o.tau_n = t.inertia * o.x_ddot_r_hat + t.coriolis_damping * o.x_dot_r_hat + t.gravity -
-              g.kd * e_dot_hat - g.kp * e;                                               // (3.33)
+              g.kd * e_dot_hat - g.kp * e;  // (3.33)
     o.tau_b = m.actuator_from_generalized(x, o.tau_n);
     OfZ dz = OfZ::Zero();
     if (predict_measurement) {
@@ -217,14 +229,8 @@ ObserverControllerOutputFeedback::ObserverControllerOutputFeedback(
     std::shared_ptr<const model::EulerLagrangeModel<3>> control_model,
     const ObserverControllerGains& gains, const ReferenceOffset& offset,
     const EstimatorInitialState& initial, Discretization discretization)
-    : model_(std::move(control_model)),
-      g_(gains),
-      front_end_(offset),
-      initial_(initial),
-      discretization_(discretization) {
-  if (!model_) throw std::invalid_argument("ObserverControllerOutputFeedback: null control model");
-  check_gains(g_, /*need_lambda=*/false);
-}
+    : ObserverControllerBase(std::move(control_model), gains, offset, initial, discretization,
+                             /*need_lambda=*/false) {}
 
 CoordinationCommand ObserverControllerOutputFeedback::step(const CoordinationMeasurements& m,
                                                            double dt_s) {
@@ -232,7 +238,7 @@ CoordinationCommand ObserverControllerOutputFeedback::step(const CoordinationMea
   CoordinationCommand cmd;
   if (!initialised_) {
     if (!in.x_r_n) return cmd;
-    state_.x_hat_n = heading_near(initial_.follower_pose_guess_n, in.x_n);
+    state_.x_hat_n = initial_pose_guess(in.x_n);
     state_.e_hat_n = state_.x_hat_n - *in.x_r_n;
     state_.e_dot_hat_n.setZero();
     state_.x_dot_hat_n = initial_.velocity_n;
@@ -250,8 +256,7 @@ CoordinationCommand ObserverControllerOutputFeedback::step(const CoordinationMea
   state_.x_hat_n = r.z.segment<3>(12);
   state_.x_dot_hat_n = r.z.segment<3>(15);
 
-  cmd.tau_b = discretization_ == Discretization::kRk4Averaged ? r.mean_output : r.first.tau_b;
-  cmd.tau_n = model_->generalized_from_actuator(in.x_n, cmd.tau_b);
+  set_thrust(cmd, in.x_n, r.mean_output, r.first.tau_b);
   CoordinationEstimates& est = cmd.estimates;
   est.leader_fresh = in.x_r_n.has_value();
   est.e_n = e;

@@ -68,7 +68,37 @@ struct EstimatorInitialState {
 /// @throws std::invalid_argument if a gain is not symmetric positive definite (names it).
 void check_gains(const ObserverControllerGains& gains, bool need_lambda);
 
-class ObserverControllerStateFeedback final : public CoordinationLaw {
+/// What both observer-controllers share: the control model, gains, measurement front end
+/// and estimator initialisation.
+class ObserverControllerBase : public CoordinationLaw {
+ public:
+  void set_reference(const ReferenceOffset& offset) override { front_end_.set_reference(offset); }
+  std::string_view scheme() const override { return "observer_controller"; }
+
+ protected:
+  /// @throws std::invalid_argument for a null model or gains that are not SPD.
+  ObserverControllerBase(std::shared_ptr<const model::EulerLagrangeModel<3>> control_model,
+                         const ObserverControllerGains& gains, const ReferenceOffset& offset,
+                         const EstimatorInitialState& initial, Discretization discretization,
+                         bool need_lambda);
+
+  /// The guess of the follower pose, its heading moved by whole turns to within pi of the
+  /// measured heading (so a compass-angle guess cannot start the observer a turn off).
+  Eigen::Vector3d initial_pose_guess(const Eigen::Vector3d& x_n) const;
+  /// Thrust to hold and its NED form, from the RK4 stages (or the first stage when the
+  /// measurement is held).
+  void set_thrust(CoordinationCommand& cmd, const Eigen::Vector3d& x_n,
+                  const Eigen::Vector3d& mean_tau_b, const Eigen::Vector3d& first_tau_b) const;
+
+  std::shared_ptr<const model::EulerLagrangeModel<3>> model_;
+  ObserverControllerGains g_;
+  MeasurementFrontEnd front_end_;
+  EstimatorInitialState initial_;
+  Discretization discretization_;
+  bool initialised_ = false;
+};
+
+class ObserverControllerStateFeedback final : public ObserverControllerBase {
  public:
   /// @param control_model the follower's model as the controller knows it (may differ from
   ///        the plant: Sec. 5.3 model errors).
@@ -79,8 +109,6 @@ class ObserverControllerStateFeedback final : public CoordinationLaw {
                                   Discretization discretization = Discretization::kRk4Averaged);
 
   CoordinationCommand step(const CoordinationMeasurements& m, double dt_s) override;
-  void set_reference(const ReferenceOffset& offset) override { front_end_.set_reference(offset); }
-  std::string_view scheme() const override { return "observer_controller"; }
   std::string_view feedback() const override { return "state"; }
 
   struct State {
@@ -90,16 +118,10 @@ class ObserverControllerStateFeedback final : public CoordinationLaw {
   const State& state() const { return state_; }
 
  private:
-  std::shared_ptr<const model::EulerLagrangeModel<3>> model_;
-  ObserverControllerGains g_;
-  MeasurementFrontEnd front_end_;
-  EstimatorInitialState initial_;
-  Discretization discretization_;
-  bool initialised_ = false;
   State state_;
 };
 
-class ObserverControllerOutputFeedback final : public CoordinationLaw {
+class ObserverControllerOutputFeedback final : public ObserverControllerBase {
  public:
   /// @param control_model the follower's control model; must use linear damping only
   ///        (Assumption 3.1), e.g. model::with_model_errors(p, scale, true).
@@ -110,8 +132,6 @@ class ObserverControllerOutputFeedback final : public CoordinationLaw {
       Discretization discretization = Discretization::kRk4Averaged);
 
   CoordinationCommand step(const CoordinationMeasurements& m, double dt_s) override;
-  void set_reference(const ReferenceOffset& offset) override { front_end_.set_reference(offset); }
-  std::string_view scheme() const override { return "observer_controller"; }
   std::string_view feedback() const override { return "output"; }
 
   struct State {
@@ -123,12 +143,6 @@ class ObserverControllerOutputFeedback final : public CoordinationLaw {
   const State& state() const { return state_; }
 
  private:
-  std::shared_ptr<const model::EulerLagrangeModel<3>> model_;
-  ObserverControllerGains g_;
-  MeasurementFrontEnd front_end_;
-  EstimatorInitialState initial_;
-  Discretization discretization_;
-  bool initialised_ = false;
   State state_;
 };
 

@@ -25,7 +25,8 @@ Eigen::Vector3d reference_velocity(const Eigen::Vector3d& eta_m_n,
   const double s = std::sin(eta_m_n.z());
   const double r = eta_dot_m_n.z();
   // R S(r) d = r [-s dx - c dy, c dx - s dy, 0]
-  return eta_dot_m_n + Eigen::Vector3d(r * (-s * d.x() - c * d.y()), r * (c * d.x() - s * d.y()), 0.0);
+  return eta_dot_m_n +
+         Eigen::Vector3d(r * (-s * d.x() - c * d.y()), r * (c * d.x() - s * d.y()), 0.0);
 }
 
 Eigen::Vector3d reference_acceleration(const Eigen::Vector3d& eta_m_n,
@@ -37,7 +38,8 @@ Eigen::Vector3d reference_acceleration(const Eigen::Vector3d& eta_m_n,
   const double s = std::sin(eta_m_n.z());
   const double r = eta_dot_m_n.z();
   const double r_dot = eta_ddot_m_n.z();
-  // d^2/dt^2 (R d) = R (S(r)^2 + S(r_dot)) d;  S(r)^2 d = -r^2 [dx, dy, 0], S(rd) d = rd [-dy, dx, 0]
+  // d^2/dt^2 (R d) = R (S(r)^2 + S(r_dot)) d;  S(r)^2 d = -r^2 [dx, dy, 0], S(rd) d = rd [-dy, dx,
+  // 0]
   const double bx = -r * r * d.x() - r_dot * d.y();
   const double by = -r * r * d.y() + r_dot * d.x();
   return eta_ddot_m_n + Eigen::Vector3d(c * bx - s * by, s * bx + c * by, 0.0);

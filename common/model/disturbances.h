@@ -61,8 +61,7 @@ class ForceBias {
 class MeasurementNoise {
  public:
   MeasurementNoise(SinusoidalSignal pose_signal_n, const Eigen::Vector3d& pose_sigma_n,
-                   const Eigen::Vector3d& velocity_sigma_n, double clip_sigmas,
-                   std::uint64_t seed);
+                   const Eigen::Vector3d& velocity_sigma_n, double clip_sigmas, std::uint64_t seed);
   /// y = eta + a sin(w t) + v_n.
   Eigen::Vector3d measure_pose(const Eigen::Vector3d& eta_n, double t_s);
   Eigen::Vector3d measure_velocity(const Eigen::Vector3d& eta_dot_n);

@@ -44,10 +44,10 @@ class EulerLagrangeModel {
   }
   /// Everything a control law needs at one (x, x_dot), evaluated once.
   struct Terms {
-    Matrix inertia;          ///< M*(x)
-    Matrix inertia_inverse;  ///< M*(x)^-1
-    Matrix coriolis_damping; ///< C*(x, x_dot) + D*(x, x_dot)
-    Vector gravity;          ///< g(x)
+    Matrix inertia;           ///< M*(x)
+    Matrix inertia_inverse;   ///< M*(x)^-1
+    Matrix coriolis_damping;  ///< C*(x, x_dot) + D*(x, x_dot)
+    Vector gravity;           ///< g(x)
   };
   /// M*, M*^-1, C* + D* and g at (x, x_dot). Override where a closed form is cheaper.
   virtual Terms terms(const Vector& x, const Vector& x_dot) const {
@@ -62,7 +62,8 @@ class EulerLagrangeModel {
 
   /// Forward dynamics x_ddot = M*^-1 (tau* - (C* + D*) x_dot - g).
   Vector acceleration(const Vector& x, const Vector& x_dot, const Vector& tau_star) const {
-    return inertia_inverse_times(x, tau_star - coriolis_damping_times(x, x_dot, x_dot) - gravity(x));
+    return inertia_inverse_times(x,
+                                 tau_star - coriolis_damping_times(x, x_dot, x_dot) - gravity(x));
   }
 };
 

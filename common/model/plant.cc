@@ -46,10 +46,10 @@ VesselState step_rk4(const VesselModel& model, const VesselState& state,
   const Derivative k4 = derivative(model, state.eta_n + h * k3.eta_dot_n,
                                    state.nu_b + h * k3.nu_dot_b, f, current, t_s + h);
   VesselState next;
-  next.eta_n = state.eta_n + (h / 6.0) * (k1.eta_dot_n + 2.0 * k2.eta_dot_n +
-                                          2.0 * k3.eta_dot_n + k4.eta_dot_n);
-  next.nu_b = state.nu_b +
-              (h / 6.0) * (k1.nu_dot_b + 2.0 * k2.nu_dot_b + 2.0 * k3.nu_dot_b + k4.nu_dot_b);
+  next.eta_n = state.eta_n +
+               (h / 6.0) * (k1.eta_dot_n + 2.0 * k2.eta_dot_n + 2.0 * k3.eta_dot_n + k4.eta_dot_n);
+  next.nu_b =
+      state.nu_b + (h / 6.0) * (k1.nu_dot_b + 2.0 * k2.nu_dot_b + 2.0 * k3.nu_dot_b + k4.nu_dot_b);
   return next;
 }
 

@@ -51,8 +51,8 @@ VesselParameters with_model_errors(VesselParameters p, double parameter_scale,
   if (linear_damping_only) {
     n = {};
   } else {
-    for (double* c : {&n.x_u, &n.x_uu, &n.y_v, &n.y_r, &n.y_v_r, &n.y_r_r, &n.n_v, &n.n_r,
-                      &n.n_v_r, &n.n_r_r}) {
+    for (double* c : {&n.x_u, &n.x_uu, &n.y_v, &n.y_r, &n.y_v_r, &n.y_r_r, &n.n_v, &n.n_r, &n.n_v_r,
+                      &n.n_r_r}) {
       *c *= parameter_scale;
     }
   }
@@ -64,8 +64,7 @@ VesselModel::VesselModel(VesselParameters params) : params_(std::move(params)) {
   if (!m.allFinite() || !params_.linear_damping_b.allFinite()) {
     throw std::invalid_argument("VesselModel " + params_.name + ": non-finite parameter");
   }
-  if (m(0, 1) != 0.0 || m(0, 2) != 0.0 || m(1, 0) != 0.0 || m(2, 0) != 0.0 ||
-      m(1, 2) != m(2, 1)) {
+  if (m(0, 1) != 0.0 || m(0, 2) != 0.0 || m(1, 0) != 0.0 || m(2, 0) != 0.0 || m(1, 2) != m(2, 1)) {
     throw std::invalid_argument("VesselModel " + params_.name +
                                 ": mass_b must be symmetric with m12 = m13 = 0");
   }
@@ -146,9 +145,7 @@ VesselModel::Matrix VesselModel::damping(const Vector& eta_n, const Vector& eta_
   return r * damping_b(nu_b) * r.transpose();
 }
 
-VesselModel::Vector VesselModel::gravity(const Vector& /*eta_n*/) const {
-  return Vector::Zero();
-}
+VesselModel::Vector VesselModel::gravity(const Vector& /*eta_n*/) const { return Vector::Zero(); }
 
 VesselModel::Vector VesselModel::inertia_times(const Vector& eta_n, const Vector& v_n) const {
   const double c = std::cos(eta_n.z());

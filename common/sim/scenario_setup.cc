@@ -48,10 +48,10 @@ control::ManoeuvrePlan plan(const config::Leader& leader, const Eigen::Vector3d&
                                    m.sine().phase_rad()});
         break;
       case config::Manoeuvre::kStraight:
-        p.add(control::StraightSegment{
-            m.straight().duration_s(),
-            m.straight().has_speed_m_s() ? std::optional<double>(m.straight().speed_m_s())
-                                         : std::nullopt});
+        p.add(control::StraightSegment{m.straight().duration_s(),
+                                       m.straight().has_speed_m_s()
+                                           ? std::optional<double>(m.straight().speed_m_s())
+                                           : std::nullopt});
         break;
       case config::Manoeuvre::kTurn:
         p.add(control::TurnSegment{m.turn().duration_s(), m.turn().rate_rad_s()});
@@ -99,8 +99,8 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
                  sc.reference().heading_offset_rad()};
 
   const config::Coordination& c = sc.coordination();
-  s.scheme = c.scheme() == config::VIRTUAL_VEHICLE ? Scheme::kVirtualVehicle
-                                                   : Scheme::kObserverController;
+  s.scheme =
+      c.scheme() == config::VIRTUAL_VEHICLE ? Scheme::kVirtualVehicle : Scheme::kObserverController;
   s.feedback = c.feedback() == config::OUTPUT ? Feedback::kOutput : Feedback::kState;
   const config::Gains& g = c.gains();
   s.gains.kp = config::GainMatrix(g.kp());
@@ -123,14 +123,14 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.control_model_linear_damping_only = sc.control_model().linear_damping_only();
 
   const config::Environment& env = sc.environment();
-  s.environment.current.signal_n = signal(env.current().mean_n(), env.current().amplitude_n(),
-                                          env.current().frequency_rad_s());
+  s.environment.current.signal_n =
+      signal(env.current().mean_n(), env.current().amplitude_n(), env.current().frequency_rad_s());
   s.environment.bias_b =
       signal(env.bias().mean_b(), env.bias().amplitude_b(), env.bias().frequency_rad_s());
   s.environment.bias_noise_sigma_b = vec(env.bias().noise_sigma_b());
   s.environment.bias_clip_sigmas = env.bias().noise_clip_sigmas();
-  s.environment.measurement_n = signal(config::Vec3{}, env.measurement().amplitude_n(),
-                                       env.measurement().frequency_rad_s());
+  s.environment.measurement_n =
+      signal(config::Vec3{}, env.measurement().amplitude_n(), env.measurement().frequency_rad_s());
   s.environment.measurement_sigma_n = vec(env.measurement().noise_sigma_n());
   s.environment.velocity_measurement_sigma_n = vec(env.measurement().velocity_noise_sigma_n());
   s.environment.measurement_clip_sigmas = env.measurement().noise_clip_sigmas();

@@ -40,29 +40,29 @@ std::string feedback_name(Feedback f) { return f == Feedback::kState ? "state" :
 std::unique_ptr<control::CoordinationLaw> make_coordination_law(const SimulationSetup& setup) {
   const bool linear_only =
       setup.control_model_linear_damping_only || setup.feedback == Feedback::kOutput;
-  auto control_model = std::make_shared<const model::VesselModel>(model::with_model_errors(
-      setup.follower_params, setup.control_model_scale, linear_only));
+  auto control_model = std::make_shared<const model::VesselModel>(
+      model::with_model_errors(setup.follower_params, setup.control_model_scale, linear_only));
   if (setup.scheme != Scheme::kObserverController) {
     throw std::invalid_argument("scheme virtual_vehicle is not implemented yet");
   }
   if (setup.feedback == Feedback::kState) {
     return std::make_unique<control::ObserverControllerStateFeedback>(
-        control_model, setup.gains, setup.reference, setup.estimator_initial,
-        setup.discretization);
+        control_model, setup.gains, setup.reference, setup.estimator_initial, setup.discretization);
   }
   return std::make_unique<control::ObserverControllerOutputFeedback>(
       control_model, setup.gains, setup.reference, setup.estimator_initial, setup.discretization);
 }
 
 Summary run(const SimulationSetup& setup, const RunOptions& options) {
-  if (!(setup.duration_s > 0.0) || !(setup.control_rate_hz > 0.0) ||
-      !(setup.plant_rate_hz > 0.0)) {
-    throw std::invalid_argument("simulation: duration_s, control_rate_hz and plant_rate_hz must be > 0");
+  if (!(setup.duration_s > 0.0) || !(setup.control_rate_hz > 0.0) || !(setup.plant_rate_hz > 0.0)) {
+    throw std::invalid_argument(
+        "simulation: duration_s, control_rate_hz and plant_rate_hz must be > 0");
   }
   const double ratio = setup.plant_rate_hz / setup.control_rate_hz;
   const long substeps = std::lround(ratio);
   if (substeps < 1 || std::abs(ratio - static_cast<double>(substeps)) > 1e-9 * ratio) {
-    throw std::invalid_argument("simulation: plant_rate_hz (" + std::to_string(setup.plant_rate_hz) +
+    throw std::invalid_argument("simulation: plant_rate_hz (" +
+                                std::to_string(setup.plant_rate_hz) +
                                 ") must be an integer multiple of control_rate_hz (" +
                                 std::to_string(setup.control_rate_hz) + ")");
   }
@@ -180,8 +180,8 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
       const Eigen::Vector3d w_follower = follower_bias.sample(tp);
       leader = model::step_rk4(leader_model, leader, tau_leader, Eigen::Vector3d::Zero(),
                                model::OceanCurrent{}, tp, dt_p);
-      follower = model::step_rk4(follower_model, follower, s.tau_b_applied, w_follower,
-                                 env.current, tp, dt_p);
+      follower = model::step_rk4(follower_model, follower, s.tau_b_applied, w_follower, env.current,
+                                 tp, dt_p);
     }
   }
 

@@ -48,30 +48,37 @@ int main(int argc, char** argv) {
   std::optional<double> steady_from;
   bool list = false, help_config = false;
   std::string print_id;
-  app.add_option("scenario", scenario_arg,
-                 "Builtin scenario id (" + [] {
-                   std::string ids;
-                   for (const auto& id : config::BuiltinScenarioIds()) ids += (ids.empty() ? "" : ", ") + id;
-                   return ids;
-                 }() + ") or a scenario file (.pbtxt, .txtpb, .json)")
+  app.add_option(
+         "scenario", scenario_arg,
+         "Builtin scenario id (" +
+             [] {
+               std::string ids;
+               for (const auto& id : config::BuiltinScenarioIds())
+                 ids += (ids.empty() ? "" : ", ") + id;
+               return ids;
+             }() +
+             ") or a scenario file (.pbtxt, .txtpb, .json)")
       ->capture_default_str();
   app.add_option("--set", overrides,
                  "Override one field by its path, e.g. --set reference.distance_m=3 "
                  "(repeatable; see --help-config)");
   app.add_option("--csv", csv_path, "Write the time series (one row per control step) to FILE");
-  app.add_option("--summary-json", summary_path, "Write the run summary as JSON to FILE, or - for stdout");
+  app.add_option("--summary-json", summary_path,
+                 "Write the run summary as JSON to FILE, or - for stdout");
   app.add_option("--steady-from", steady_from,
                  "Start of the steady-state window, s (default: half the duration)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--plot", plot_dir, "Render the thesis-style figures (PNG and SVG) into DIR with gnuplot");
+  app.add_option("--plot", plot_dir,
+                 "Render the thesis-style figures (PNG and SVG) into DIR with gnuplot");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
   app.add_flag("--list-scenarios", list, "List the builtin scenario ids and exit");
   app.add_option("--print-scenario", print_id,
                  "Print a builtin scenario in text format (a complete example config) and exit");
-  app.add_flag("--help-config", help_config,
-               "Describe every scenario field (unit, range, default) and the --set syntax, and exit");
+  app.add_flag(
+      "--help-config", help_config,
+      "Describe every scenario field (unit, range, default) and the --set syntax, and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -141,10 +148,13 @@ int main(int argc, char** argv) {
   if (csv) options.on_sample = [&csv](const sim::Sample& s) { csv->write(s); };
   options.should_stop = [] { return g_stop.load(); };
 
-  spdlog::info("run scenario={} scheme={} feedback={} duration_s={} control_rate_hz={} plant_rate_hz={} seed={}",
-               setup.scenario_id, setup.scheme == sim::Scheme::kObserverController ? "observer_controller" : "virtual_vehicle",
-               setup.feedback == sim::Feedback::kState ? "state" : "output", setup.duration_s,
-               setup.control_rate_hz, setup.plant_rate_hz, setup.seed);
+  spdlog::info(
+      "run scenario={} scheme={} feedback={} duration_s={} control_rate_hz={} plant_rate_hz={} "
+      "seed={}",
+      setup.scenario_id,
+      setup.scheme == sim::Scheme::kObserverController ? "observer_controller" : "virtual_vehicle",
+      setup.feedback == sim::Feedback::kState ? "state" : "output", setup.duration_s,
+      setup.control_rate_hz, setup.plant_rate_hz, setup.seed);
   sim::Summary summary;
   try {
     summary = sim::run(setup, options);
@@ -169,11 +179,12 @@ int main(int argc, char** argv) {
     spdlog::warn("run interrupted at t={} s; outputs cover the run so far", summary.duration_s);
     code = kInterrupted;
   } else {
-    spdlog::info("done scenario={} settling_time_s={} steady_max_position_error_m={:.4g} "
-                 "steady_rms_position_error_m={:.4g}",
-                 setup.scenario_id,
-                 summary.settling_time_s ? std::to_string(*summary.settling_time_s) : "null",
-                 summary.max_position_error_m, summary.rms_position_error_m);
+    spdlog::info(
+        "done scenario={} settling_time_s={} steady_max_position_error_m={:.4g} "
+        "steady_rms_position_error_m={:.4g}",
+        setup.scenario_id,
+        summary.settling_time_s ? std::to_string(*summary.settling_time_s) : "null",
+        summary.max_position_error_m, summary.rms_position_error_m);
   }
 
   const std::string json = sim::summary_json(summary);
@@ -190,7 +201,8 @@ int main(int argc, char** argv) {
 
   if (!plot_dir.empty()) {
     try {
-      const std::string title = setup.scenario_id + " (" + summary.scheme + ", " + summary.feedback + " feedback)";
+      const std::string title =
+          setup.scenario_id + " (" + summary.scheme + ", " + summary.feedback + " feedback)";
       for (const auto& f : sim::render_plots(csv_out, plot_dir, title, summary.steady_from_s)) {
         spdlog::info("plot written: {}", f);
       }

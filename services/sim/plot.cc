@@ -12,7 +12,8 @@
 //
 // The figures are produced by one gnuplot script, <out_dir>/plots.gp, which is kept so that it can
 // be rerun or edited (`gnuplot plots.gp`, or `gnuplot -e "csv='other.csv'" plots.gp`). Columns
-// are addressed by name (column("err_n_m")), never by number, so the column order does not matter.
+// are addressed by name: the script looks each name up in the CSV header (columnhead()) when it
+// runs, so the column order does not matter.
 
 #include "services/sim/plot.h"
 
@@ -33,6 +34,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 extern char** environ;
@@ -49,6 +51,7 @@ constexpr int kLtYaw = 3;    // psi, and yaw N
 constexpr int kLtLeader = 4;
 constexpr int kLtReference = 5;
 constexpr int kLtFollower = 6;
+constexpr int kLtGrid = 9;
 
 constexpr std::array<std::string_view, 2> kFormats = {"png", "svg"};
 constexpr int kWidthPx = 1200;
@@ -154,8 +157,27 @@ std::string GpNumber(double v) {
   return s;
 }
 
-// Checks that the CSV header names every column the figures use (gnuplot would only warn).
-void CheckCsvHeader(const fs::path& csv, const std::vector<TimeFigure>& figures) {
+// The CSV columns the script uses, each once.
+std::vector<std::string> RequiredColumns(const std::vector<TimeFigure>& figures) {
+  std::vector<std::string> need = {"t_s", "position_error_m"};
+  const auto add = [&need](std::string name) {
+    if (std::find(need.begin(), need.end(), name) == need.end()) need.push_back(std::move(name));
+  };
+  for (const Track& tr : kTracks) {
+    add(std::string(tr.prefix) + "_n_m");
+    add(std::string(tr.prefix) + "_e_m");
+  }
+  for (const TimeFigure& fig : figures) {
+    for (const Row& row : fig.rows) {
+      for (const Curve& c : row.curves) add(std::string(c.column));
+    }
+  }
+  return need;
+}
+
+// Checks that the CSV header names every column the figures use, for a clear message before
+// gnuplot runs (the script checks it again, for when it is rerun on another file).
+void CheckCsvHeader(const fs::path& csv, const std::vector<std::string>& need) {
   std::ifstream in(csv);
   std::string header;
   if (!std::getline(in, header)) {
@@ -168,14 +190,11 @@ void CheckCsvHeader(const fs::path& csv, const std::vector<TimeFigure>& figures)
     const auto e = f.find_last_not_of(" \t\r\"");
     have.push_back(b == std::string::npos ? std::string() : f.substr(b, e - b + 1));
   }
-  std::vector<std::string> need = {"t_s"};
-  for (const Track& tr : kTracks) {
-    need.push_back(std::string(tr.prefix) + "_n_m");
-    need.push_back(std::string(tr.prefix) + "_e_m");
-  }
-  for (const TimeFigure& fig : figures) {
-    for (const Row& row : fig.rows) {
-      for (const Curve& c : row.curves) need.emplace_back(c.column);
+  // Two rows at least, for each window to hold a point (gnuplot stops at an empty plot).
+  for (int i = 0; i < 2; ++i) {
+    std::string row;
+    if (!std::getline(in, row) || row.find_first_not_of(" \t\r") == std::string::npos) {
+      throw std::runtime_error("render_plots: " + csv.string() + " has fewer than 2 data rows");
     }
   }
   std::string missing;
@@ -191,7 +210,9 @@ void CheckCsvHeader(const fs::path& csv, const std::vector<TimeFigure>& figures)
 
 // Opens the `do for` loop over the output formats and selects terminal and output file.
 void BeginFigure(std::ostream& os, std::string_view name, int height_px) {
-  os << "do for [fmt in \"png svg\"] {\n"
+  os << "do for [fmt in \"";
+  for (const std::string_view f : kFormats) os << (f == kFormats.front() ? "" : " ") << f;
+  os << "\"] {\n"
      << "  reset\n"
      << "  set datafile separator \",\"\n"
      << "  set key autotitle columnhead\n"
@@ -203,7 +224,7 @@ void BeginFigure(std::ostream& os, std::string_view name, int height_px) {
      << " dynamic enhanced font \"DejaVu Sans,11\" background rgb \"white\"\n"
      << "  }\n"
      << "  set output outdir.\"/" << name << ".\".fmt\n"
-     << "  set grid lc rgb \"#d8d8d8\"\n";
+     << "  set grid back lt " << kLtGrid << "\n";
 }
 
 void EndFigure(std::ostream& os) { os << "  unset output\n}\n\n"; }
@@ -213,20 +234,22 @@ void EmitXyFigure(std::ostream& os) {
   os << "# ---- Figure 1: tracks of leader, reference vehicle and follower (north up) ----\n";
   BeginFigure(os, "xy", 800);
   os << "  set title fig_title.' — tracks' noenhanced font \",13\"\n"
-     << "  set size ratio -1\n"
+     << "  set size ratio -1  # equal scaling: 1 m east is 1 m north\n"
+     << "  set xrange [e_mid - 0.5 * span_e : e_mid + 0.5 * span_e]\n"
+     << "  set yrange [n_mid - 0.5 * span_n : n_mid + 0.5 * span_n]\n"
      << "  set xlabel \"east (m)\"\n"
      << "  set ylabel \"north (m)\"\n"
      << "  set key outside right top vertical reverse Left box opaque\n"
      << "  plot \\\n";
   for (const Track& tr : kTracks) {
-    os << (&tr == &kTracks.front() ? "    csv" : ", \\\n    ''") << " using \"" << tr.prefix
-       << "_e_m\":\"" << tr.prefix << "_n_m\" with lines lt " << tr.line_type << tr.style
+    os << (&tr == &kTracks.front() ? "    csv" : ", \\\n    ''") << " using c_" << tr.prefix
+       << "_e_m:c_" << tr.prefix << "_n_m every stride with lines lt " << tr.line_type << tr.style
        << " title \"" << tr.key << "\"";
   }
   // Start (filled) and end (open circle) points: the first and the last data row of each track.
   for (const bool start : {true, false}) {
     for (const Track& tr : kTracks) {
-      os << ", \\\n    '' using \"" << tr.prefix << "_e_m\":\"" << tr.prefix << "_n_m\" every "
+      os << ", \\\n    '' using c_" << tr.prefix << "_e_m:c_" << tr.prefix << "_n_m every "
          << (start ? "::0::0" : "::i_last::i_last") << " with points lt " << tr.line_type
          << (start ? " pt 7 ps 1.5 " : " pt 6 ps 1.8 lw 2 ")
          << (&tr != &kTracks.front() ? "notitle"
@@ -243,8 +266,9 @@ void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
   os << "# ---- Figure " << number << ": " << fig.subject
      << " (left: transient, right: after settling) ----\n";
   BeginFigure(os, fig.name, fig.height_px);
-  // Same left/right margins in every panel so that the columns line up; the legend only in the
-  // transient panels (top right, where the transient has decayed); the steady panels share it.
+  // Each panel's x range is its window; gnuplot autoscales y to the points inside the x range
+  // only. Same left/right margins in every panel so that the columns line up; the legend only in
+  // the transient panels (top right, where the transient has decayed); the steady panels share it.
   os << "  set lmargin 13\n"
      << "  set rmargin 3\n"
      << "  set key top right horizontal reverse Left opaque box samplen 2.5 width 1 font \",9\"\n"
@@ -274,8 +298,8 @@ void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
       os << "  set xrange [" << lo << ":" << hi << "]\n"
          << "  plot";
       for (const Curve& c : row.curves) {
-        os << (&c == &row.curves.front() ? " csv" : ", \\\n       ''") << " using \"t_s\":(win(\""
-           << c.column << "\", " << lo << ", " << hi << ")) with lines lt " << c.line_type
+        os << (&c == &row.curves.front() ? " csv" : ", \\\n       ''") << " using c_t_s:c_"
+           << c.column << " every stride with lines lt " << c.line_type
            << (c.thin_dashed ? " lw 1.2 dt (9,5)" : "") << " title \"" << c.key << "\"";
       }
       os << "\n";
@@ -286,13 +310,13 @@ void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
 }
 
 std::string Script(const fs::path& csv, const fs::path& out_dir, const std::string& title,
-                   double steady_from_s, const std::vector<TimeFigure>& figures) {
+                   double steady_from_s, const std::vector<TimeFigure>& figures,
+                   const std::vector<std::string>& columns) {
   std::ostringstream os;
   os << "# Thesis-style figures of an Alongside closed-loop run, written by alongside-sim\n"
      << "# (services/sim/plot.cc). Rerun or edit freely; the settings below can be overridden:\n"
      << "#   gnuplot plots.gp\n"
      << "#   gnuplot -e \"csv='other.csv'; outdir='.'; t_steady=200\" plots.gp\n"
-     << "# Columns are addressed by name, so the column order of the CSV does not matter.\n"
      << "# Frame NED: n north, e east, psi heading; x = [n, e, psi], x_r the reference vehicle.\n\n"
      << "if (!exists(\"csv\")) csv = " << GpString(csv.string()) << "\n"
      << "if (!exists(\"outdir\")) outdir = " << GpString(out_dir.string()) << "\n"
@@ -306,24 +330,71 @@ std::string Script(const fs::path& csv, const fs::path& out_dir, const std::stri
      << "set linetype " << kLtYaw << " lc rgb \"#009E73\" lw 1.5 dt solid  # psi, yaw N\n"
      << "set linetype " << kLtLeader << " lc rgb \"#000000\" lw 1.5 dt solid  # leader\n"
      << "set linetype " << kLtReference << " lc rgb \"#009E73\" lw 1.5 dt solid  # reference\n"
-     << "set linetype " << kLtFollower << " lc rgb \"#0072B2\" lw 1.5 dt solid  # follower\n\n"
-     << "# Time span of the run; windows: transient [t0, t_steady], after settling [t_steady, "
-        "t_max].\n"
+     << "set linetype " << kLtFollower << " lc rgb \"#0072B2\" lw 1.5 dt solid  # follower\n"
+     << "set linetype " << kLtGrid << " lc rgb \"#e0e0e0\" lw 1 dt solid  # grid\n\n"
      << "set datafile separator \",\"\n"
-     << "set key autotitle columnhead\n"
-     << "stats csv using (column(\"t_s\")) name \"T\" nooutput\n"
-     << "t0 = T_min < 0 ? T_min : 0.0\n"
-     << "t_max = T_max\n"
-     << "i_last = T_records - 1  # index of the last data row\n"
-     << "if (t_steady <= t0 || t_steady >= t_max) {\n"
-     << "  print sprintf(\"plots.gp: t_steady = %g s is outside the run (%g s to %g s); using the "
-        "middle\", t_steady, t0, t_max)\n"
-     << "  t_steady = t0 + 0.5 * (t_max - t0)\n"
+     << "set key autotitle columnhead\n\n"
+     << "# Columns are found by name in the header line, so the column order of the CSV does not\n"
+     << "# matter: c_<name> is the number of column <name>. (Numbers, not column(\"<name>\") in\n"
+     << "# every `using`, which makes gnuplot look the name up on every row, three times slower.)\n"
+     << "columns = \"\"\n";
+  std::string line;
+  for (const std::string& c : columns) {
+    if (line.size() + c.size() > 70) {
+      os << "columns = columns.\"" << line << "\"\n";
+      line.clear();
+    }
+    line += c + " ";
+  }
+  os << "columns = columns.\"" << line << "\"\n"
+     << "stats csv every ::0::0 using (0) nooutput\n"
+     << "n_columns = STATS_columns\n"
+     << "column_number(name) = sum [i=1:n_columns] (columnhead(i) eq name ? i : 0)\n"
+     << "do for [name in columns] {\n"
+     << "  stats csv every ::0::0 using (column_number(name)) name \"C\" nooutput\n"
+     << "  if (C_max < 1) {\n"
+     << "    print sprintf(\"plots.gp: %s has no column %s\", csv, name)\n"
+     << "    exit status 2\n"
+     << "  }\n"
+     << "  eval sprintf(\"c_%s = %d\", name, C_max)\n"
+     << "}\n\n"
+     << "# Time span; windows: transient [t0, t_steady], after settling [t_steady, t_max].\n"
+     << "# Only rows with a finite position error count (CsvWriter writes nan and inf; stats "
+        "drops\n"
+     << "# nan as invalid and inf as out of range): a diverged run is plotted up to its last\n"
+     << "# finite row, since a window without a single point would stop gnuplot.\n"
+     << "stats [*:*] [-1e300:1e300] csv using c_t_s:c_position_error_m name \"T\" nooutput\n"
+     << "if (T_invalid + T_outofrange > 0) {\n"
+     << "  print sprintf(\"plots.gp: %d rows with a non-finite position error; plotting up to "
+        "\".\\\n"
+     << "                \"t = %g s\", T_invalid + T_outofrange, T_max_x)\n"
      << "}\n"
-     << "# Column `name` inside the window lo <= t <= hi, else NaN (neither drawn nor "
-        "autoscaled).\n"
-     << "win(name, lo, hi) = (column(\"t_s\") >= lo && column(\"t_s\") <= hi) ? column(name) : "
-        "NaN\n\n";
+     << "# Thin long runs to about 6000 points per curve (smaller SVGs, faster plots).\n"
+     << "stride = T_records > 6000 ? int(T_records / 6000) : 1\n"
+     << "t0 = T_min_x < 0 ? T_min_x : 0.0\n"
+     << "t_max = T_max_x > t0 ? T_max_x : t0 + 1.0\n"
+     << "i_last = T_records - 1  # index of the last finite data row (for the end markers)\n"
+     << "if (t_steady <= t0 || t_steady >= t_max) {\n"
+     << "  print sprintf(\"plots.gp: t_steady = %g s is outside the run (%g s to %g s); \".\\\n"
+     << "                \"using the middle\", t_steady, t0, t_max)\n"
+     << "  t_steady = t0 + 0.5 * (t_max - t0)\n"
+     << "}\n\n"
+     << "# Extent of the tracks for the xy figure, widened to the shape of its plot area (width /\n"
+     << "# height = xy_aspect): with equal scaling a narrow track would else give a narrow figure\n"
+     << "# with unreadable tics.\n"
+     << "xy_aspect = 1.2\n"
+     << "e_lo = 1e300; e_hi = -1e300; n_lo = 1e300; n_hi = -1e300\n";
+  for (const Track& tr : kTracks) {
+    os << "stats [-1e300:1e300] [-1e300:1e300] csv using c_" << tr.prefix << "_e_m:c_" << tr.prefix
+       << "_n_m name \"P\" nooutput\n"
+       << "e_lo = P_min_x < e_lo ? P_min_x : e_lo; e_hi = P_max_x > e_hi ? P_max_x : e_hi\n"
+       << "n_lo = P_min_y < n_lo ? P_min_y : n_lo; n_hi = P_max_y > n_hi ? P_max_y : n_hi\n";
+  }
+  os << "span_e = 1.08 * (e_hi - e_lo); span_n = 1.08 * (n_hi - n_lo)\n"
+     << "if (span_e < 1.0 && span_n < 1.0) { span_e = 1.0 }  # a stationary run: 1 m at least\n"
+     << "if (span_e < xy_aspect * span_n) { span_e = xy_aspect * span_n }\n"
+     << "if (span_n < span_e / xy_aspect) { span_n = span_e / xy_aspect }\n"
+     << "e_mid = 0.5 * (e_lo + e_hi); n_mid = 0.5 * (n_lo + n_hi)\n\n";
   EmitXyFigure(os);
   int number = 2;
   for (const TimeFigure& fig : figures) EmitTimeFigure(os, fig, number++);
@@ -379,7 +450,8 @@ std::vector<std::string> render_plots(const std::string& csv_path, const std::st
     throw std::runtime_error("render_plots: no CSV file " + csv.string());
   }
   const std::vector<TimeFigure> figures = TimeFigures();
-  CheckCsvHeader(csv, figures);
+  const std::vector<std::string> columns = RequiredColumns(figures);
+  CheckCsvHeader(csv, columns);
   fs::create_directories(out_dir);
   const fs::path dir = fs::absolute(out_dir);
 
@@ -398,7 +470,7 @@ std::vector<std::string> render_plots(const std::string& csv_path, const std::st
   const fs::path script = dir / "plots.gp";
   {
     std::ofstream out(script);
-    out << Script(csv, dir, title, steady_from_s, figures);
+    out << Script(csv, dir, title, steady_from_s, figures, columns);
     out.close();
     if (!out) throw std::runtime_error("render_plots: cannot write " + script.string());
   }

@@ -5,10 +5,9 @@
 
 #include <cmath>
 #include <memory>
-#include <numbers>
 
 #include "common/config/scenario_loader.h"
-#include "common/control/observer_controller.h"
+#include "common/control/coordination_law.h"
 #include "common/model/plant.h"
 #include "common/sim/scenario_setup.h"
 #include "common/sim/simulation.h"
@@ -16,30 +15,16 @@
 namespace alongside {
 namespace {
 
-control::ObserverControllerGains t51_gains() {
-  const auto diag = [](double a, double b, double c) {
-    return Eigen::Vector3d(a, b, c).asDiagonal().toDenseMatrix();
-  };
-  control::ObserverControllerGains g;
-  g.kp = diag(20, 50, 20);
-  g.kd = diag(10, 20, 20);
-  g.l1 = diag(4, 4, 2);
-  g.l2 = diag(41, 41, 21);
-  g.lambda = diag(0.1, 0.1, 0.1);
-  return g;
-}
-
 // Feeds a leader moving on a circle and a follower near its reference, one step per iteration.
-template <typename Law>
-void run_steps(benchmark::State& state, Law& law, bool with_velocity) {
+void run_steps(benchmark::State& state, control::CoordinationLaw& law, bool with_velocity) {
   const double dt = 0.01;
   double t = 0.0;
   control::CoordinationMeasurements m;
   for (auto _ : state) {
     m.t_s = t;
     m.leader_eta_n = Eigen::Vector3d(5.0 * std::sin(0.02 * t), 5.0 * std::cos(0.02 * t), 0.02 * t);
-    m.follower_eta_n = Eigen::Vector3d(m.leader_eta_n->x() + 0.01, m.leader_eta_n->y() - 1.0,
-                                       0.02 * t + 0.001);
+    m.follower_eta_n =
+        Eigen::Vector3d(m.leader_eta_n->x() + 0.01, m.leader_eta_n->y() - 1.0, 0.02 * t + 0.001);
     if (with_velocity) m.follower_eta_dot_n = Eigen::Vector3d(0.1, 0.0, 0.02);
     benchmark::DoNotOptimize(law.step(m, dt));
     t += dt;
@@ -47,20 +32,20 @@ void run_steps(benchmark::State& state, Law& law, bool with_velocity) {
   state.SetItemsProcessed(state.iterations());
 }
 
+// The scheme exactly as the simulator builds it for a builtin scenario.
+std::unique_ptr<control::CoordinationLaw> builtin_law(const char* id) {
+  return sim::make_coordination_law(sim::setup_from_config(config::LoadBuiltinScenario(id)));
+}
+
 void BM_ObserverControllerStateFeedbackStep(benchmark::State& state) {
-  auto model = std::make_shared<const model::VesselModel>(model::cybership_ii());
-  control::ObserverControllerStateFeedback law(model, t51_gains(), {1.0, -std::numbers::pi / 2, 0.0},
-                                               {});
-  run_steps(state, law, true);
+  const auto law = builtin_law("t5.1");
+  run_steps(state, *law, true);
 }
 BENCHMARK(BM_ObserverControllerStateFeedbackStep);
 
 void BM_ObserverControllerOutputFeedbackStep(benchmark::State& state) {
-  auto model = std::make_shared<const model::VesselModel>(
-      model::with_model_errors(model::cybership_ii(), 1.0, true));
-  control::ObserverControllerOutputFeedback law(model, t51_gains(),
-                                                {1.0, -std::numbers::pi / 2, 0.0}, {});
-  run_steps(state, law, false);
+  const auto law = builtin_law("t3.3");
+  run_steps(state, *law, false);
 }
 BENCHMARK(BM_ObserverControllerOutputFeedbackStep);
 

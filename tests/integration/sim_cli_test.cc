@@ -80,8 +80,8 @@ TEST(SimCliTest, OutOfRangeOverrideNamesFieldAndRange) {
 }
 
 TEST(SimCliTest, DivergingRunExitsTwoNamingTheSignalAndTime) {
-  const Result r = run_sim("nan", {"t5.1", "--set", "control_rate_hz=2", "--set",
-                                   "plant_rate_hz=2", "--summary-json", "-"});
+  const Result r = run_sim("nan", {"t5.1", "--set", "control_rate_hz=2", "--set", "plant_rate_hz=2",
+                                   "--summary-json", "-"});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("non-finite"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("at t="), std::string::npos) << r.err;
@@ -92,8 +92,8 @@ TEST(SimCliTest, DivergingRunExitsTwoNamingTheSignalAndTime) {
 
 TEST(SimCliTest, CsvHasOneRowPerControlStep) {
   const fs::path dir = scratch("csv");
-  const Result r = run_sim("csv-run", {"t3.2", "--set", "duration_s=10", "--csv",
-                                       (dir / "run.csv").string()});
+  const Result r =
+      run_sim("csv-run", {"t3.2", "--set", "duration_s=10", "--csv", (dir / "run.csv").string()});
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(dir / "run.csv");
   std::string line;
@@ -117,10 +117,10 @@ TEST(SimCliTest, PlotWritesPngAndSvg) {
 
 TEST(SimCliTest, SigtermStopsCleanlyAndKeepsTheOutputs) {
   const fs::path dir = scratch("sigterm");
-  testing::Process p({ALONGSIDE_SIM_BIN, "t5.1", "--set", "duration_s=1000000", "--set",
-                      "leader.plan[0].sine.duration_s=1000000", "--summary-json",
-                      (dir / "summary.json").string()},
-                     dir / "proc");
+  testing::Process p(
+      {ALONGSIDE_SIM_BIN, "t5.1", "--set", "duration_s=1000000", "--set",
+       "leader.plan[0].sine.duration_s=1000000", "--summary-json", (dir / "summary.json").string()},
+      dir / "proc");
   ASSERT_TRUE(p.wait_for_stderr("run scenario=", 30s)) << p.stderr_text();
   p.signal(SIGTERM);
   const auto code = p.wait(30s);

@@ -55,7 +55,8 @@ TEST_P(RobustnessTest, T51StaysBounded) {
   double third_quarter = 0.0, last_quarter = 0.0;
   RunOptions o;
   o.on_sample = [&](const Sample& x) {
-    if (x.t_s >= 150.0 && x.t_s < 225.0) third_quarter = std::max(third_quarter, x.position_error_m);
+    if (x.t_s >= 150.0 && x.t_s < 225.0)
+      third_quarter = std::max(third_quarter, x.position_error_m);
     if (x.t_s >= 225.0) last_quarter = std::max(last_quarter, x.position_error_m);
   };
   const Summary s =
@@ -72,8 +73,7 @@ INSTANTIATE_TEST_SUITE_P(
                       // The observer-controller has no integral action: the unmodelled drag of
                       // a 0.2-0.3 m/s cross current on Cybership II (about 3 N in sway, mostly
                       // through D_N) is held by Kp alone, 3 N / 50 N/m = 6 cm.
-                      Case{"current", {kCurrent}, 0.1, 0.05},
-                      Case{"bias", {kBias}, 0.05, 0.05},
+                      Case{"current", {kCurrent}, 0.1, 0.05}, Case{"bias", {kBias}, 0.05, 0.05},
                       Case{"measurement", {kMeasurement}, 0.1, 0.1},
                       Case{"saturation", {kSaturation}, 0.05, 0.05},
                       // Fig. 5.8: everything but saturation ("the combined disturbance vector

@@ -116,9 +116,9 @@ TEST_P(ControlRateTest, SteadyStateWithin20PercentAt50And200Hz) {
   const Summary at100 = run_and_record(builtin(c.id), c.id + "@100Hz");
   ASSERT_TRUE(at100.finite);
   for (const char* rate : {"50", "200"}) {
-    const Summary s = run_and_record(
-        builtin(c.id, {std::string("control_rate_hz=") + rate, "plant_rate_hz=200"}),
-        c.id + "@" + rate + "Hz");
+    const Summary s =
+        run_and_record(builtin(c.id, {std::string("control_rate_hz=") + rate, "plant_rate_hz=200"}),
+                       c.id + "@" + rate + "Hz");
     ASSERT_TRUE(s.finite) << rate;
     if (c.compare_settling) {
       ASSERT_TRUE(s.settling_time_s && at100.settling_time_s);
@@ -131,11 +131,14 @@ TEST_P(ControlRateTest, SteadyStateWithin20PercentAt50And200Hz) {
       continue;
     }
     EXPECT_NEAR(s.max_position_error_m, at100.max_position_error_m,
-                0.2 * at100.max_position_error_m) << rate << " Hz";
+                0.2 * at100.max_position_error_m)
+        << rate << " Hz";
     EXPECT_NEAR(s.rms_position_error_m, at100.rms_position_error_m,
-                0.2 * at100.rms_position_error_m) << rate << " Hz";
+                0.2 * at100.rms_position_error_m)
+        << rate << " Hz";
     EXPECT_NEAR(s.max_heading_error_rad, at100.max_heading_error_rad,
-                0.2 * at100.max_heading_error_rad) << rate << " Hz";
+                0.2 * at100.max_heading_error_rad)
+        << rate << " Hz";
   }
 }
 
@@ -148,7 +151,8 @@ INSTANTIATE_TEST_SUITE_P(Thesis, ControlRateTest,
                                            RateCase{"t3.2", true}, RateCase{"t3.3", false}),
                          [](const auto& p) {
                            std::string n = p.param.id;
-                           for (char& ch : n) if (ch == '.') ch = '_';
+                           for (char& ch : n)
+                             if (ch == '.') ch = '_';
                            return n;
                          });
 

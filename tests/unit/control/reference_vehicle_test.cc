@@ -21,7 +21,9 @@ TEST(ReferencePoseTest, Table) {
       {"starboard of a north-going leader", {0, 0, 0}, {1.0, kPi / 2, 0}, {0, 1, 0}},
       {"port of a north-going leader", {0, 0, 0}, {1.0, -kPi / 2, 0}, {0, -1, 0}},
       {"ahead", {5, 5, 0}, {2.0, 0, 0}, {7, 5, 0}},
-      {"starboard of an east-going leader is south", {0, 0, kPi / 2}, {3.0, kPi / 2, 0},
+      {"starboard of an east-going leader is south",
+       {0, 0, kPi / 2},
+       {3.0, kPi / 2, 0},
        {-3, 0, kPi / 2}},
       {"heading offset", {0, 0, 1.0}, {0.0, 0.0, 0.25}, {0, 0, 1.25}},
       {"the leader itself", {1, 2, 3}, {0.0, 0.0, 0.0}, {1, 2, 3}},
@@ -36,9 +38,15 @@ TEST(ReferencePoseTest, Table) {
 TEST(ReferenceVelocityTest, MatchesFiniteDifferences) {
   // Leader on a curved path: eta(t) = [t + sin t, 0.5 t^2, 0.3 t + 0.2 sin 2t].
   const ReferenceOffset off{2.0, 1.1, 0.1};
-  const auto eta = [](double t) { return Eigen::Vector3d(t + std::sin(t), 0.5 * t * t, 0.3 * t + 0.2 * std::sin(2 * t)); };
-  const auto eta_dot = [](double t) { return Eigen::Vector3d(1 + std::cos(t), t, 0.3 + 0.4 * std::cos(2 * t)); };
-  const auto eta_ddot = [](double t) { return Eigen::Vector3d(-std::sin(t), 1.0, -0.8 * std::sin(2 * t)); };
+  const auto eta = [](double t) {
+    return Eigen::Vector3d(t + std::sin(t), 0.5 * t * t, 0.3 * t + 0.2 * std::sin(2 * t));
+  };
+  const auto eta_dot = [](double t) {
+    return Eigen::Vector3d(1 + std::cos(t), t, 0.3 + 0.4 * std::cos(2 * t));
+  };
+  const auto eta_ddot = [](double t) {
+    return Eigen::Vector3d(-std::sin(t), 1.0, -0.8 * std::sin(2 * t));
+  };
   const double h = 1e-5;
   for (double t : {0.0, 0.7, 2.3}) {
     const Eigen::Vector3d fd_v =

@@ -54,8 +54,7 @@ TEST_P(VesselModelTest, InertiaRateMinusTwoCoriolisIsSkewSymmetricInNed) {
     Eigen::Vector3d x = random_vec(rng, 10.0);
     const Eigen::Vector3d x_dot = random_vec(rng, 2.0);
     const double h = 1e-6;
-    const Eigen::Matrix3d m_dot =
-        (m.inertia(x + h * x_dot) - m.inertia(x - h * x_dot)) / (2.0 * h);
+    const Eigen::Matrix3d m_dot = (m.inertia(x + h * x_dot) - m.inertia(x - h * x_dot)) / (2.0 * h);
     const Eigen::Matrix3d n = m_dot - 2.0 * m.coriolis(x, x_dot);
     EXPECT_LT((n + n.transpose()).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + n.norm())) << n;
   }
@@ -75,9 +74,10 @@ TEST_P(VesselModelTest, NedAndBodyFormsAgree) {
     const Eigen::Vector3d x_ddot_ned =
         m.inertia(eta).inverse() *
         (tau_n - m.coriolis(eta, x_dot) * x_dot - m.damping(eta, x_dot) * x_dot);
-    const Eigen::Vector3d x_ddot_body = r * (m.body_acceleration(nu, tau_b) + skew_yaw(nu.z()) * nu);
-    EXPECT_TRUE(x_ddot_ned.isApprox(x_ddot_body, 1e-10)) << x_ddot_ned.transpose() << " vs "
-                                                         << x_ddot_body.transpose();
+    const Eigen::Vector3d x_ddot_body =
+        r * (m.body_acceleration(nu, tau_b) + skew_yaw(nu.z()) * nu);
+    EXPECT_TRUE(x_ddot_ned.isApprox(x_ddot_body, 1e-10))
+        << x_ddot_ned.transpose() << " vs " << x_ddot_body.transpose();
     // The matrix-free fast paths and Terms agree with the matrices.
     EXPECT_TRUE(m.acceleration(eta, x_dot, tau_n).isApprox(x_ddot_ned, 1e-10));
     const auto t = m.terms(eta, x_dot);
@@ -98,8 +98,8 @@ TEST_P(VesselModelTest, PowerBalanceHoldsWithNoThrust) {
   for (int i = 0; i < 2000; ++i) {
     const double e0 = m.kinetic_energy(s.nu_b);
     const double power = -s.nu_b.dot(m.damping_b(s.nu_b) * s.nu_b);
-    const VesselState next = step_rk4(m, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
-                                      OceanCurrent{}, 0.0, dt);
+    const VesselState next =
+        step_rk4(m, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), OceanCurrent{}, 0.0, dt);
     const double power_next = -next.nu_b.dot(m.damping_b(next.nu_b) * next.nu_b);
     const double e1 = m.kinetic_energy(next.nu_b);
     EXPECT_NEAR((e1 - e0) / dt, 0.5 * (power + power_next), 1e-5 * (1.0 + std::abs(power)));

@@ -28,9 +28,9 @@ TEST(SummaryJsonTest, HasExactlyTheDocumentedShape) {
   std::vector<std::string> steady;
   for (const auto& [k, v] : j["steady_state"].items()) steady.push_back(k);
   std::sort(steady.begin(), steady.end());
-  EXPECT_EQ(steady, (std::vector<std::string>{"from_s", "max_heading_error_rad",
-                                              "max_position_error_m", "max_velocity_error_m_s",
-                                              "rms_position_error_m"}));
+  EXPECT_EQ(steady,
+            (std::vector<std::string>{"from_s", "max_heading_error_rad", "max_position_error_m",
+                                      "max_velocity_error_m_s", "rms_position_error_m"}));
   EXPECT_EQ(j["settling_time_s"].get<double>(), 13.5);
   EXPECT_EQ(j["max_abs_tau_b"].size(), 3u);
   EXPECT_EQ(j["max_abs_tau_b"][1].get<double>(), -2.0);
@@ -56,8 +56,7 @@ TEST(CsvWriterTest, EveryRowHasOneValuePerColumn) {
   std::istringstream in(out.str());
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(std::count(line.begin(), line.end(), ',') + 1,
-            static_cast<long>(csv_columns().size()));
+  EXPECT_EQ(std::count(line.begin(), line.end(), ',') + 1, static_cast<long>(csv_columns().size()));
   int rows = 0;
   while (std::getline(in, line)) {
     ++rows;
