@@ -8,7 +8,7 @@ build="${ALONGSIDE_BUILD_DIR:-$root/build}"
 out="$build/demo"
 
 "$root/deploy/install-deps.sh"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" --target alongside-sim -j "$(nproc)"
 
 mkdir -p "$out"

@@ -904,7 +904,7 @@ class Validator {
       return;
     }
     if ((nd > 0 && nd != 3) || (nf > 0 && nf != 9)) return;  // Excluded by the sizes spec.
-    const Eigen::Matrix3d k = GainMatrix(g);
+    const Eigen::Matrix3d k = gain_matrix(g);
     if (nf > 0) {
       const double tolerance = 1e-9 * std::max(1.0, k.cwiseAbs().maxCoeff());
       for (int i = 0; i < 3; ++i) {
@@ -943,7 +943,7 @@ class Validator {
     if (!s.has_coordination()) return;
     const Coordination& c = s.coordination();
 
-    // ---- Remove this check (and its line in DescribeSchema) when the virtual-vehicle ----
+    // ---- Remove this check (and its line in describe_schema) when the virtual-vehicle ----
     // ---- scheme is implemented.                                                        ----
     if (c.scheme() == VIRTUAL_VEHICLE) {
       Add("coordination.scheme", "VIRTUAL_VEHICLE is not implemented yet");
@@ -1075,7 +1075,7 @@ const internal::EmbeddedScenario* FindBuiltin(std::string_view id) {
 
 std::string BuiltinIdList() {
   std::string out;
-  for (const std::string& id : BuiltinScenarioIds()) out += (out.empty() ? "" : ", ") + id;
+  for (const std::string& id : builtin_scenario_ids()) out += (out.empty() ? "" : ", ") + id;
   return out;
 }
 
@@ -1159,7 +1159,7 @@ ConfigError::ConfigError(const std::string& what, std::string source, int line,
       line_(line),
       field_path_(std::move(field_path)) {}
 
-Scenario LoadScenarioFile(const std::string& path, const std::vector<std::string>& overrides) {
+Scenario load_scenario_file(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string ext = ToLower(std::filesystem::path(path).extension().string());
   const bool is_json = ext == ".json";
   if (!is_json && ext != ".pbtxt" && ext != ".txtpb" && ext != ".textproto") {
@@ -1179,7 +1179,7 @@ Scenario LoadScenarioFile(const std::string& path, const std::vector<std::string
   return Finish(std::move(scenario), std::move(doc), overrides);
 }
 
-Scenario LoadBuiltinScenario(std::string_view id, const std::vector<std::string>& overrides) {
+Scenario load_builtin_scenario(std::string_view id, const std::vector<std::string>& overrides) {
   const internal::EmbeddedScenario* embedded = FindBuiltin(id);
   if (embedded == nullptr) ThrowUnknownBuiltin(id);
   Document doc;
@@ -1188,8 +1188,8 @@ Scenario LoadBuiltinScenario(std::string_view id, const std::vector<std::string>
   return Finish(std::move(scenario), std::move(doc), overrides);
 }
 
-Scenario LoadScenario(std::string_view file_or_id, const std::vector<std::string>& overrides) {
-  if (FindBuiltin(file_or_id) != nullptr) return LoadBuiltinScenario(file_or_id, overrides);
+Scenario load_scenario(std::string_view file_or_id, const std::vector<std::string>& overrides) {
+  if (FindBuiltin(file_or_id) != nullptr) return load_builtin_scenario(file_or_id, overrides);
   const std::string path(file_or_id);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
@@ -1197,23 +1197,23 @@ Scenario LoadScenario(std::string_view file_or_id, const std::vector<std::string
                           ") nor an existing file",
                       path);
   }
-  return LoadScenarioFile(path, overrides);
+  return load_scenario_file(path, overrides);
 }
 
-std::vector<std::string> BuiltinScenarioIds() {
+std::vector<std::string> builtin_scenario_ids() {
   std::vector<std::string> ids;
   for (const auto& embedded : internal::EmbeddedScenarios()) ids.emplace_back(embedded.id);
   std::sort(ids.begin(), ids.end());
   return ids;
 }
 
-std::string BuiltinScenarioText(std::string_view id) {
+std::string builtin_scenario_text(std::string_view id) {
   const internal::EmbeddedScenario* embedded = FindBuiltin(id);
   if (embedded == nullptr) ThrowUnknownBuiltin(id);
   return std::string(embedded->text);
 }
 
-std::string DescribeSchema() {
+std::string describe_schema() {
   std::vector<SchemaRow> rows;
   DescribeMessage(Scenario::descriptor(), "", &rows, 0);
   size_t path_width = 0;
@@ -1260,7 +1260,7 @@ std::string DescribeSchema() {
   return out;
 }
 
-Eigen::Matrix3d GainMatrix(const Gain3& g) {
+Eigen::Matrix3d gain_matrix(const Gain3& g) {
   if (g.diag_size() == 3 && g.full_size() == 0) {
     return Eigen::Vector3d(g.diag(0), g.diag(1), g.diag(2)).asDiagonal();
   }

@@ -49,29 +49,30 @@ class ConfigError : public std::runtime_error {
 // "path=value" strings as given to --set, for example "reference.distance_m=3",
 // "coordination.gains.kp.diag=[20,50,20]", "leader.plan[0].sine.speed_m_s=0.2" or
 // "coordination.feedback=output" (enum names are case-insensitive). Throws ConfigError.
-Scenario LoadScenarioFile(const std::string& path, const std::vector<std::string>& overrides = {});
+Scenario load_scenario_file(const std::string& path,
+                            const std::vector<std::string>& overrides = {});
 
 // Loads a builtin scenario by id ("t3.1", "t3.2", "t3.3", "t5.1"; case-insensitive).
 // Throws ConfigError for an unknown id or invalid overrides.
-Scenario LoadBuiltinScenario(std::string_view id, const std::vector<std::string>& overrides = {});
+Scenario load_builtin_scenario(std::string_view id, const std::vector<std::string>& overrides = {});
 
 // Loads the builtin scenario `file_or_id` names, or else the file at that path.
-Scenario LoadScenario(std::string_view file_or_id, const std::vector<std::string>& overrides = {});
+Scenario load_scenario(std::string_view file_or_id, const std::vector<std::string>& overrides = {});
 
 // Ids of the builtin scenarios, sorted.
-std::vector<std::string> BuiltinScenarioIds();
+std::vector<std::string> builtin_scenario_ids();
 
 // The text-format source of a builtin scenario, comments included (for --example).
 // Throws ConfigError for an unknown id.
-std::string BuiltinScenarioText(std::string_view id);
+std::string builtin_scenario_text(std::string_view id);
 
 // A human-readable listing of every field path with its type, unit, range, required/default,
 // followed by the semantic rules and the override syntax (for --help-config).
-std::string DescribeSchema();
+std::string describe_schema();
 
 // The 3x3 matrix of a gain: diag(diag) or `full` read row-major. Throws ConfigError unless
 // exactly one of diag (3 values) or full (9 values) is given.
-Eigen::Matrix3d GainMatrix(const Gain3& g);
+Eigen::Matrix3d gain_matrix(const Gain3& g);
 
 }  // namespace alongside::config
 

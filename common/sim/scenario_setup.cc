@@ -85,8 +85,8 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.leader_initial.eta_n = pose(leader.initial_pose());
   s.leader_initial.nu_b = body_velocity(leader.initial_velocity());
   s.leader_plan = plan(leader, s.leader_initial.eta_n, s.leader_initial.nu_b.head<2>().norm());
-  s.leader_autopilot.kp = config::GainMatrix(leader.autopilot().kp());
-  s.leader_autopilot.kd = config::GainMatrix(leader.autopilot().kd());
+  s.leader_autopilot.kp = config::gain_matrix(leader.autopilot().kp());
+  s.leader_autopilot.kd = config::gain_matrix(leader.autopilot().kd());
   s.leader_thrust_limits = limits(leader.autopilot().thrust_limits());
 
   const config::Follower& follower = sc.follower();
@@ -103,11 +103,11 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
       c.scheme() == config::VIRTUAL_VEHICLE ? Scheme::kVirtualVehicle : Scheme::kObserverController;
   s.feedback = c.feedback() == config::OUTPUT ? Feedback::kOutput : Feedback::kState;
   const config::Gains& g = c.gains();
-  s.gains.kp = config::GainMatrix(g.kp());
-  s.gains.kd = config::GainMatrix(g.kd());
-  s.gains.l1 = config::GainMatrix(g.l1());
-  s.gains.l2 = config::GainMatrix(g.l2());
-  if (g.has_lambda()) s.gains.lambda = config::GainMatrix(g.lambda());
+  s.gains.kp = config::gain_matrix(g.kp());
+  s.gains.kd = config::gain_matrix(g.kd());
+  s.gains.l1 = config::gain_matrix(g.l1());
+  s.gains.l2 = config::gain_matrix(g.l2());
+  if (g.has_lambda()) s.gains.lambda = config::gain_matrix(g.lambda());
   if (c.has_estimator()) {
     if (c.estimator().has_initial_pose()) {
       s.estimator_initial.follower_pose_guess_n = pose(c.estimator().initial_pose());

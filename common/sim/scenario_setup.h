@@ -7,7 +7,7 @@
 
 namespace alongside::sim {
 
-/// @param scenario as returned by config::LoadScenario (validated, defaults filled).
+/// @param scenario as returned by config::load_scenario (validated, defaults filled).
 /// @throws config::ConfigError for values only checkable here (naming the field).
 SimulationSetup setup_from_config(const config::Scenario& scenario);
 

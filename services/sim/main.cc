@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
          "Builtin scenario id (" +
              [] {
                std::string ids;
-               for (const auto& id : config::BuiltinScenarioIds())
+               for (const auto& id : config::builtin_scenario_ids())
                  ids += (ids.empty() ? "" : ", ") + id;
                return ids;
              }() +
@@ -91,16 +91,16 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
 
   if (list) {
-    for (const auto& id : config::BuiltinScenarioIds()) std::cout << id << '\n';
+    for (const auto& id : config::builtin_scenario_ids()) std::cout << id << '\n';
     return kOk;
   }
   if (help_config) {
-    std::cout << config::DescribeSchema();
+    std::cout << config::describe_schema();
     return kOk;
   }
   try {
     if (!print_id.empty()) {
-      std::cout << config::BuiltinScenarioText(print_id);
+      std::cout << config::builtin_scenario_text(print_id);
       return kOk;
     }
   } catch (const config::ConfigError& e) {
@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
   config::Scenario scenario;
   sim::SimulationSetup setup;
   try {
-    scenario = config::LoadScenario(scenario_arg, overrides);
+    scenario = config::load_scenario(scenario_arg, overrides);
     setup = sim::setup_from_config(scenario);
   } catch (const config::ConfigError& e) {
     spdlog::error("scenario rejected: {}", e.what());

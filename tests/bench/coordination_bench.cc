@@ -34,7 +34,7 @@ void run_steps(benchmark::State& state, control::CoordinationLaw& law, bool with
 
 // The scheme exactly as the simulator builds it for a builtin scenario.
 std::unique_ptr<control::CoordinationLaw> builtin_law(const char* id) {
-  return sim::make_coordination_law(sim::setup_from_config(config::LoadBuiltinScenario(id)));
+  return sim::make_coordination_law(sim::setup_from_config(config::load_builtin_scenario(id)));
 }
 
 void BM_ObserverControllerStateFeedbackStep(benchmark::State& state) {
@@ -62,7 +62,7 @@ void BM_PlantRk4Step(benchmark::State& state) {
 BENCHMARK(BM_PlantRk4Step);
 
 void BM_WholeRunT51(benchmark::State& state) {
-  const sim::SimulationSetup setup = sim::setup_from_config(config::LoadBuiltinScenario("t5.1"));
+  const sim::SimulationSetup setup = sim::setup_from_config(config::load_builtin_scenario("t5.1"));
   for (auto _ : state) {
     benchmark::DoNotOptimize(sim::run(setup));
   }

@@ -14,7 +14,7 @@ namespace alongside::sim::testing {
 
 inline SimulationSetup builtin(const std::string& id,
                                const std::vector<std::string>& overrides = {}) {
-  return setup_from_config(config::LoadBuiltinScenario(id, overrides));
+  return setup_from_config(config::load_builtin_scenario(id, overrides));
 }
 
 /// Runs and records the headline figures as test properties (they land in the XML report).

@@ -96,13 +96,13 @@ Scenario ParseUnvalidated(const std::string& text) {
 // Builtin scenarios.
 
 TEST(BuiltinScenarioTest, IdsAreTheThesisTables) {
-  EXPECT_EQ(BuiltinScenarioIds(), (std::vector<std::string>{"t3.1", "t3.2", "t3.3", "t5.1"}));
+  EXPECT_EQ(builtin_scenario_ids(), (std::vector<std::string>{"t3.1", "t3.2", "t3.3", "t5.1"}));
 }
 
 class EveryBuiltinTest : public testing::TestWithParam<std::string> {};
 
 TEST_P(EveryBuiltinTest, LoadsAndValidates) {
-  const Scenario s = LoadBuiltinScenario(GetParam());
+  const Scenario s = load_builtin_scenario(GetParam());
   EXPECT_EQ(s.id(), GetParam());
   EXPECT_EQ(s.control_rate_hz(), 100);
   EXPECT_EQ(s.plant_rate_hz(), 200);
@@ -111,19 +111,19 @@ TEST_P(EveryBuiltinTest, LoadsAndValidates) {
   EXPECT_EQ(s.follower().model(), CYBERSHIP_II);
   EXPECT_EQ(s.coordination().scheme(), OBSERVER_CONTROLLER);
   EXPECT_FALSE(s.follower().thrust_limits().enabled());
-  EXPECT_EQ(GainMatrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
-  EXPECT_EQ(GainMatrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
+  EXPECT_EQ(gain_matrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
+  EXPECT_EQ(gain_matrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
   EXPECT_TRUE(s.coordination().estimator().has_initial_pose());
   EXPECT_EQ(s.coordination().estimator().initial_velocity_n().x(), 0);
   // The text is what --example prints; it documents its sources.
-  EXPECT_TRUE(Contains(BuiltinScenarioText(GetParam()), "Table"));
-  // Loading through LoadScenario and from a file gives the same scenario.
-  const std::string path = WriteFile(GetParam() + ".pbtxt", BuiltinScenarioText(GetParam()));
-  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(s, LoadScenario(path)));
-  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(s, LoadScenario(GetParam())));
+  EXPECT_TRUE(Contains(builtin_scenario_text(GetParam()), "Table"));
+  // Loading through load_scenario and from a file gives the same scenario.
+  const std::string path = WriteFile(GetParam() + ".pbtxt", builtin_scenario_text(GetParam()));
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(s, load_scenario(path)));
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(s, load_scenario(GetParam())));
 }
 
-INSTANTIATE_TEST_SUITE_P(All, EveryBuiltinTest, testing::ValuesIn(BuiltinScenarioIds()),
+INSTANTIATE_TEST_SUITE_P(All, EveryBuiltinTest, testing::ValuesIn(builtin_scenario_ids()),
                          [](const auto& test_info) {
                            std::string name = test_info.param;
                            for (char& c : name) {
@@ -149,11 +149,11 @@ class BuiltinValuesTest : public testing::TestWithParam<BuiltinValues> {};
 
 TEST_P(BuiltinValuesTest, MatchTheTable) {
   const BuiltinValues& want = GetParam();
-  const Scenario s = LoadBuiltinScenario(want.id);
+  const Scenario s = load_builtin_scenario(want.id);
   EXPECT_EQ(s.duration_s(), want.duration_s);
   EXPECT_EQ(s.coordination().feedback(), want.feedback);
-  EXPECT_EQ(GainMatrix(s.coordination().gains().kp()).diagonal(), want.kp);
-  EXPECT_EQ(GainMatrix(s.coordination().gains().l2()).diagonal(), want.l2);
+  EXPECT_EQ(gain_matrix(s.coordination().gains().kp()).diagonal(), want.kp);
+  EXPECT_EQ(gain_matrix(s.coordination().gains().l2()).diagonal(), want.l2);
   EXPECT_EQ(s.reference().distance_m(), want.distance_m);
   EXPECT_EQ(s.reference().bearing_rad(), want.bearing_rad);
   EXPECT_DOUBLE_EQ(s.leader().initial_pose().heading_rad(), want.leader_heading_rad);
@@ -184,16 +184,16 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& test_info) { return "t" + std::to_string(test_info.index); });
 
 TEST(BuiltinScenarioTest, IdsAreCaseInsensitive) {
-  EXPECT_EQ(LoadBuiltinScenario("T5.1").id(), "t5.1");
-  EXPECT_EQ(LoadScenario(" T3.2").id(), "t3.2");
+  EXPECT_EQ(load_builtin_scenario("T5.1").id(), "t5.1");
+  EXPECT_EQ(load_scenario(" T3.2").id(), "t3.2");
 }
 
 TEST(BuiltinScenarioTest, UnknownIdListsTheBuiltins) {
-  const ConfigError e = ExpectError([] { LoadBuiltinScenario("t9.9"); });
+  const ConfigError e = ExpectError([] { load_builtin_scenario("t9.9"); });
   EXPECT_TRUE(Contains(e.what(), "t9.9"));
   EXPECT_TRUE(Contains(e.what(), "t3.1, t3.2, t3.3, t5.1"));
-  EXPECT_THROW(BuiltinScenarioText("nope"), ConfigError);
-  EXPECT_TRUE(Contains(ExpectError([] { LoadScenario("no_such_file.pbtxt"); }).what(),
+  EXPECT_THROW(builtin_scenario_text("nope"), ConfigError);
+  EXPECT_TRUE(Contains(ExpectError([] { load_scenario("no_such_file.pbtxt"); }).what(),
                        "neither a builtin scenario"));
 }
 
@@ -201,7 +201,7 @@ TEST(BuiltinScenarioTest, UnknownIdListsTheBuiltins) {
 // Defaults.
 
 TEST(DefaultsTest, FilledAfterLoading) {
-  const Scenario s = LoadBuiltinScenario("t5.1");
+  const Scenario s = load_builtin_scenario("t5.1");
   ASSERT_TRUE(s.has_environment());
   EXPECT_TRUE(s.environment().bias().has_noise_clip_sigmas());
   EXPECT_EQ(s.environment().bias().noise_clip_sigmas(), 3);
@@ -226,10 +226,10 @@ TEST(DefaultsTest, FilledAfterLoading) {
 }
 
 TEST(DefaultsTest, LeaderAutopilotAndEstimator) {
-  const Scenario s = LoadScenarioFile(WriteFile("minimal.pbtxt", kMinimal));
+  const Scenario s = load_scenario_file(WriteFile("minimal.pbtxt", kMinimal));
   ASSERT_TRUE(s.leader().has_autopilot());
-  EXPECT_EQ(GainMatrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
-  EXPECT_EQ(GainMatrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
+  EXPECT_EQ(gain_matrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
+  EXPECT_EQ(gain_matrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
   EXPECT_EQ(s.reference().heading_offset_rad(), 0);
   EXPECT_TRUE(s.reference().has_heading_offset_rad());
   ASSERT_TRUE(s.coordination().has_estimator());
@@ -256,7 +256,7 @@ class FileErrorTest : public testing::TestWithParam<FileErrorCase> {};
 TEST_P(FileErrorTest, ReportsSourceLineAndPath) {
   const FileErrorCase& c = GetParam();
   const std::string file = WriteFile(c.name + ".pbtxt", Replace(kMinimal, c.from, c.to));
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file, c.overrides); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file, c.overrides); });
   EXPECT_EQ(e.source(), file);
   EXPECT_EQ(e.line(), c.line) << e.what();
   EXPECT_EQ(e.field_path(), c.path) << e.what();
@@ -438,7 +438,7 @@ TEST(FileErrorTest, AllErrorsAreReportedOnePerLine) {
   text = Replace(text, "kd { diag: [1, 1, 1] }", "kd { diag: [1, 0, 1] }");
   text = Replace(text, "l1 { diag: [1, 1, 1] }", "l1 { diag: [1, -1, 1] }");
   const std::string file = WriteFile("many.pbtxt", text);
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file); });
   const std::string what = e.what();
   EXPECT_EQ(std::count(what.begin(), what.end(), '\n'), 3) << what;
   EXPECT_TRUE(Contains(what, file + ":13: reference.distance_m: value -1"));
@@ -453,24 +453,24 @@ TEST(FileErrorTest, AllErrorsAreReportedOnePerLine) {
 }
 
 TEST(FileErrorTest, UnknownExtensionAndMissingFile) {
-  EXPECT_TRUE(Contains(ExpectError([] { LoadScenarioFile(WriteFile("x.yaml", "a: 1")); }).what(),
+  EXPECT_TRUE(Contains(ExpectError([] { load_scenario_file(WriteFile("x.yaml", "a: 1")); }).what(),
                        "unknown scenario file extension \".yaml\""));
-  const ConfigError e = ExpectError([] { LoadScenarioFile(TestDir() + "/missing.pbtxt"); });
+  const ConfigError e = ExpectError([] { load_scenario_file(TestDir() + "/missing.pbtxt"); });
   EXPECT_TRUE(Contains(e.what(), "cannot open file"));
 }
 
 TEST(FileErrorTest, OtherTextExtensions) {
-  EXPECT_EQ(LoadScenarioFile(WriteFile("m.txtpb", kMinimal)).duration_s(), 10);
-  EXPECT_EQ(LoadScenarioFile(WriteFile("m.textproto", kMinimal)).duration_s(), 10);
+  EXPECT_EQ(load_scenario_file(WriteFile("m.txtpb", kMinimal)).duration_s(), 10);
+  EXPECT_EQ(load_scenario_file(WriteFile("m.textproto", kMinimal)).duration_s(), 10);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Overrides.
 
 TEST(OverrideTest, NestedScalar) {
-  const Scenario s = LoadBuiltinScenario("t5.1", {"reference.distance_m=3"});
+  const Scenario s = load_builtin_scenario("t5.1", {"reference.distance_m=3"});
   EXPECT_EQ(s.reference().distance_m(), 3);
-  EXPECT_EQ(LoadBuiltinScenario("t5.1", {"leader.initial_pose.heading_rad = 0.5"})
+  EXPECT_EQ(load_builtin_scenario("t5.1", {"leader.initial_pose.heading_rad = 0.5"})
                 .leader()
                 .initial_pose()
                 .heading_rad(),
@@ -479,45 +479,47 @@ TEST(OverrideTest, NestedScalar) {
 
 TEST(OverrideTest, RepeatedAsBracketedOrPlainList) {
   for (const std::string value : {"[20,50,30]", "20, 50, 30", "[ 20 , 50 , 30 ]"}) {
-    const Scenario s = LoadBuiltinScenario("t5.1", {"coordination.gains.kp.diag=" + value});
-    EXPECT_EQ(GainMatrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(20, 50, 30))
+    const Scenario s = load_builtin_scenario("t5.1", {"coordination.gains.kp.diag=" + value});
+    EXPECT_EQ(gain_matrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(20, 50, 30))
         << value;
   }
 }
 
 TEST(OverrideTest, ReplacesOneGainFormByAnother) {
-  const Scenario s = LoadBuiltinScenario(
+  const Scenario s = load_builtin_scenario(
       "t5.1", {"coordination.gains.kp.diag=[]", "coordination.gains.kp.full=2,0,0,0,3,0,0,0,4"});
-  EXPECT_EQ(GainMatrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(2, 3, 4));
+  EXPECT_EQ(gain_matrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(2, 3, 4));
 }
 
 TEST(OverrideTest, RepeatedElement) {
-  const Scenario s = LoadBuiltinScenario("t5.1", {"coordination.gains.kp.diag[1]=7"});
-  EXPECT_EQ(GainMatrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(20, 7, 20));
+  const Scenario s = load_builtin_scenario("t5.1", {"coordination.gains.kp.diag[1]=7"});
+  EXPECT_EQ(gain_matrix(s.coordination().gains().kp()).diagonal(), Eigen::Vector3d(20, 7, 20));
 }
 
 TEST(OverrideTest, IndexedPlanElement) {
-  const Scenario s = LoadBuiltinScenario("t5.1", {"leader.plan[0].sine.speed_m_s=0.2"});
+  const Scenario s = load_builtin_scenario("t5.1", {"leader.plan[0].sine.speed_m_s=0.2"});
   EXPECT_EQ(s.leader().plan(0).sine().speed_m_s(), 0.2);
   EXPECT_EQ(s.leader().plan(0).sine().amplitude_m(), 1);
 }
 
 TEST(OverrideTest, IndexEqualToSizeAppends) {
-  const Scenario s = LoadBuiltinScenario("t5.1", {"leader.plan[1].hold.duration_s=5"});
+  const Scenario s = load_builtin_scenario("t5.1", {"leader.plan[1].hold.duration_s=5"});
   ASSERT_EQ(s.leader().plan_size(), 2);
   EXPECT_EQ(s.leader().plan(1).hold().duration_s(), 5);
 }
 
 TEST(OverrideTest, EnumByNameCaseInsensitive) {
-  EXPECT_EQ(LoadBuiltinScenario("t5.1", {"coordination.feedback=OUTPUT"}).coordination().feedback(),
-            OUTPUT);
-  EXPECT_EQ(LoadBuiltinScenario("t5.1", {"coordination.feedback=output"}).coordination().feedback(),
-            OUTPUT);
+  EXPECT_EQ(
+      load_builtin_scenario("t5.1", {"coordination.feedback=OUTPUT"}).coordination().feedback(),
+      OUTPUT);
+  EXPECT_EQ(
+      load_builtin_scenario("t5.1", {"coordination.feedback=output"}).coordination().feedback(),
+      OUTPUT);
 }
 
 TEST(OverrideTest, BoolAndInteger) {
   const Scenario s =
-      LoadBuiltinScenario("t5.1", {"follower.thrust_limits.enabled=true", "seed=42"});
+      load_builtin_scenario("t5.1", {"follower.thrust_limits.enabled=true", "seed=42"});
   EXPECT_TRUE(s.follower().thrust_limits().enabled());
   EXPECT_EQ(s.follower().thrust_limits().surge_n(), 2.0);  // Defaults still fill the rest.
   EXPECT_EQ(s.seed(), 42u);
@@ -525,7 +527,7 @@ TEST(OverrideTest, BoolAndInteger) {
 
 TEST(OverrideTest, AppliesToFiles) {
   const Scenario s =
-      LoadScenarioFile(WriteFile("override.pbtxt", kMinimal), {"reference.distance_m=2.5"});
+      load_scenario_file(WriteFile("override.pbtxt", kMinimal), {"reference.distance_m=2.5"});
   EXPECT_EQ(s.reference().distance_m(), 2.5);
 }
 
@@ -533,7 +535,7 @@ TEST(OverrideTest, FixesAnInvalidFile) {
   // Overrides apply before validation.
   const std::string file =
       WriteFile("fixable.pbtxt", Replace(kMinimal, "distance_m: 1", "distance_m: -1"));
-  EXPECT_EQ(LoadScenarioFile(file, {"reference.distance_m=1"}).reference().distance_m(), 1);
+  EXPECT_EQ(load_scenario_file(file, {"reference.distance_m=1"}).reference().distance_m(), 1);
 }
 
 struct OverrideErrorCase {
@@ -547,7 +549,7 @@ class OverrideErrorTest : public testing::TestWithParam<OverrideErrorCase> {};
 
 TEST_P(OverrideErrorTest, NamesTheOverride) {
   const OverrideErrorCase& c = GetParam();
-  const ConfigError e = ExpectError([&] { LoadBuiltinScenario("t5.1", {c.override_text}); });
+  const ConfigError e = ExpectError([&] { load_builtin_scenario("t5.1", {c.override_text}); });
   EXPECT_EQ(e.source(), "--set " + c.override_text);
   EXPECT_EQ(e.line(), 0);
   EXPECT_EQ(e.field_path(), c.path) << e.what();
@@ -634,20 +636,20 @@ std::string ToJson(const Scenario& s, bool proto_names) {
 }
 
 TEST(JsonTest, LoadsEqualToTheTextFormat) {
-  const Scenario raw = ParseUnvalidated(BuiltinScenarioText("t5.1"));
-  const Scenario expected = LoadBuiltinScenario("t5.1");
+  const Scenario raw = ParseUnvalidated(builtin_scenario_text("t5.1"));
+  const Scenario expected = load_builtin_scenario("t5.1");
   for (const bool proto_names : {true, false}) {
     const std::string file = WriteFile("t5_1.json", ToJson(raw, proto_names));
     EXPECT_TRUE(
-        google::protobuf::util::MessageDifferencer::Equals(expected, LoadScenarioFile(file)))
+        google::protobuf::util::MessageDifferencer::Equals(expected, load_scenario_file(file)))
         << proto_names;
   }
 }
 
 TEST(JsonTest, OverridesApply) {
   const std::string file =
-      WriteFile("t3_2.json", ToJson(ParseUnvalidated(BuiltinScenarioText("t3.2")), true));
-  EXPECT_EQ(LoadScenarioFile(file, {"reference.distance_m=2"}).reference().distance_m(), 2);
+      WriteFile("t3_2.json", ToJson(ParseUnvalidated(builtin_scenario_text("t3.2")), true));
+  EXPECT_EQ(load_scenario_file(file, {"reference.distance_m=2"}).reference().distance_m(), 2);
 }
 
 constexpr char kJson[] = R"({
@@ -681,20 +683,20 @@ constexpr char kJson[] = R"({
 
 TEST(JsonTest, MatchesTheMinimalTextScenario) {
   EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(
-      LoadScenarioFile(WriteFile("minimal.pbtxt", kMinimal)),
-      LoadScenarioFile(WriteFile("minimal.json", kJson))));
+      load_scenario_file(WriteFile("minimal.pbtxt", kMinimal)),
+      load_scenario_file(WriteFile("minimal.json", kJson))));
 }
 
 TEST(JsonTest, ValidationErrorsHaveLines) {
   const std::string file =
       WriteFile("range.json", Replace(kJson, "\"distance_m\": 1", "\"distance_m\": -1"));
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file); });
   EXPECT_EQ(e.line(), 14);
   EXPECT_EQ(e.field_path(), "reference.distance_m");
   EXPECT_TRUE(Contains(e.what(), file + ":14: reference.distance_m: value -1"));
 
   const std::string missing = WriteFile("missing.json", Replace(kJson, "\"north_m\": 0, ", ""));
-  const ConfigError m = ExpectError([&] { LoadScenarioFile(missing); });
+  const ConfigError m = ExpectError([&] { load_scenario_file(missing); });
   EXPECT_EQ(m.field_path(), "leader.initial_pose.north_m");
   EXPECT_EQ(m.line(), 7);  // The camelCase key "initialPose".
 }
@@ -702,7 +704,7 @@ TEST(JsonTest, ValidationErrorsHaveLines) {
 TEST(JsonTest, UnknownFieldHasLineAndColumn) {
   const std::string file =
       WriteFile("unknown.json", Replace(kJson, "\"bearing_rad\"", "\"bearing_deg\""));
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file); });
   EXPECT_EQ(e.line(), 15);
   EXPECT_TRUE(Contains(e.what(), file + ":15:5: unknown field \"bearing_deg\""));
 }
@@ -710,14 +712,14 @@ TEST(JsonTest, UnknownFieldHasLineAndColumn) {
 TEST(JsonTest, SyntaxErrorHasLine) {
   const std::string file =
       WriteFile("syntax.json", Replace(kJson, "\"distance_m\": 1,", "\"distance_m\" 1,"));
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file); });
   EXPECT_EQ(e.line(), 14);
   EXPECT_TRUE(Contains(e.what(), "expected ':'"));
 }
 
 TEST(JsonTest, BadValueIsReported) {
   const std::string file = WriteFile("enum.json", Replace(kJson, "\"OUTPUT\"", "\"SOMETIMES\""));
-  const ConfigError e = ExpectError([&] { LoadScenarioFile(file); });
+  const ConfigError e = ExpectError([&] { load_scenario_file(file); });
   EXPECT_EQ(e.field_path(), "coordination.feedback");
   EXPECT_EQ(e.line(), 19);
   EXPECT_TRUE(Contains(e.what(), "SOMETIMES"));
@@ -729,20 +731,20 @@ TEST(JsonTest, BadValueIsReported) {
 TEST(GainMatrixTest, DiagAndFullRowMajor) {
   Gain3 diag;
   for (double v : {1.0, 2.0, 3.0}) diag.add_diag(v);
-  EXPECT_EQ(GainMatrix(diag), Eigen::Vector3d(1, 2, 3).asDiagonal().toDenseMatrix());
+  EXPECT_EQ(gain_matrix(diag), Eigen::Vector3d(1, 2, 3).asDiagonal().toDenseMatrix());
 
   Gain3 full;
   for (double v : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0}) full.add_full(v);
-  const Eigen::Matrix3d k = GainMatrix(full);
+  const Eigen::Matrix3d k = gain_matrix(full);
   EXPECT_EQ(k(0, 1), 2);
   EXPECT_EQ(k(1, 0), 4);
   EXPECT_EQ(k(2, 2), 9);
 
-  EXPECT_THROW(GainMatrix(Gain3()), ConfigError);
+  EXPECT_THROW(gain_matrix(Gain3()), ConfigError);
 }
 
 TEST(DescribeSchemaTest, ListsPathsUnitsRangesAndDefaults) {
-  const std::string schema = DescribeSchema();
+  const std::string schema = describe_schema();
   EXPECT_TRUE(Contains(schema, "reference.distance_m"));
   EXPECT_TRUE(Contains(schema, "[0, 10000] m"));
   EXPECT_TRUE(Contains(schema, "leader.plan[].sine.speed_m_s"));
