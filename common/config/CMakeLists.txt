@@ -37,7 +37,12 @@ set(_scenarios
     scenarios/t3_1.pbtxt
     scenarios/t3_2.pbtxt
     scenarios/t3_3.pbtxt
-    scenarios/t5_1.pbtxt)
+    scenarios/t4_1.pbtxt
+    scenarios/t4_2.pbtxt
+    scenarios/t4_4.pbtxt
+    scenarios/t4_4m.pbtxt
+    scenarios/t5_1.pbtxt
+    scenarios/t5_2.pbtxt)
 list(TRANSFORM _scenarios PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 set(_embedded_cc "${_gen_dir}/common/config/builtin_scenarios_data.cc")
 add_custom_command(

@@ -804,9 +804,12 @@ class Validator {
   explicit Validator(const Document& doc) : doc_(doc) {}
 
   std::vector<Issue> Run(const Scenario& s) {
+    manipulator_ = s.has_manipulator();
+    if (manipulator_) CheckManipulatorScenario(s);
     Walk(s, "");
     CheckRates(s);
     CheckCoordination(s);
+    CheckSetpoints(s);
     return std::move(issues_);
   }
 
@@ -863,7 +866,9 @@ class Validator {
       return;
     }
     if (f->has_presence() && !r->HasField(m, f)) {
-      if (fs.required()) Add(path, "required field is missing");
+      if (fs.required() && !(manipulator_ && IsVesselOnly(path))) {
+        Add(path, "required field is missing");
+      }
       return;
     }
     if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
@@ -943,13 +948,6 @@ class Validator {
     if (!s.has_coordination()) return;
     const Coordination& c = s.coordination();
 
-    // ---- Remove this check (and its line in describe_schema) when the virtual-vehicle ----
-    // ---- scheme is implemented.                                                        ----
-    if (c.scheme() == VIRTUAL_VEHICLE) {
-      Add("coordination.scheme", "VIRTUAL_VEHICLE is not implemented yet");
-    }
-    // ----------------------------------------------------------------------------
-
     if (!c.has_gains()) return;
     std::vector<std::string> needed = {"kp", "kd", "l1", "l2"};
     if (c.feedback() == STATE) needed.push_back("lambda");
@@ -965,9 +963,69 @@ class Validator {
                                               Feedback_Name(c.feedback()) + ")");
       }
     }
+    // The filter (4.44)-(4.45) needs A and B diagonal with positive entries.
+    for (const char* name : {"a", "b"}) {
+      const Gain3& g = name[0] == 'a' ? c.gains().a() : c.gains().b();
+      if (g.full_size() == 9) {
+        const Eigen::Matrix3d k = gain_matrix(g);
+        if (!(k - Eigen::Matrix3d(k.diagonal().asDiagonal())).isZero(0.0)) {
+          Add(std::string("coordination.gains.") + name,
+              "must be diagonal (the velocity filter (4.44) is per axis)");
+        }
+      }
+    }
+  }
+
+  // The top-level parts a manipulator scenario does without.
+  static bool IsVesselOnly(const std::string& path) {
+    return path == "leader" || path == "follower" || path == "reference";
+  }
+
+  void CheckManipulatorScenario(const Scenario& s) {
+    for (const char* part : {"leader", "follower", "reference"}) {
+      if (s.GetReflection()->HasField(s, Scenario::descriptor()->FindFieldByName(part))) {
+        Add(part, "not used by a manipulator scenario (remove it, or remove manipulator)");
+      }
+    }
+    if (s.setpoint_changes_size() > 0) {
+      Add("setpoint_changes", "not supported by a manipulator scenario");
+    }
+    const Coordination& c = s.coordination();
+    if (c.scheme() != VIRTUAL_VEHICLE || c.feedback() != STATE) {
+      Add("coordination.scheme",
+          "a manipulator scenario runs the virtual manipulator: scheme VIRTUAL_VEHICLE with "
+          "feedback STATE");
+    }
+  }
+
+  // Every offset the scenario asks for respects the minimum separation; changes in time order.
+  void CheckSetpoints(const Scenario& s) {
+    const double min_sep = s.reference().min_separation_m();
+    if (!(min_sep > 0.0)) return;
+    if (s.reference().has_distance_m() && s.reference().distance_m() < min_sep) {
+      Add("reference.distance_m", FormatNumber(s.reference().distance_m()) +
+                                      " m is under reference.min_separation_m " +
+                                      FormatNumber(min_sep) + " m");
+    }
+    double last_at = -1.0;
+    for (int i = 0; i < s.setpoint_changes_size(); ++i) {
+      const SetpointChange& c = s.setpoint_changes(i);
+      const std::string path = "setpoint_changes[" + std::to_string(i) + "]";
+      if (c.has_distance_m() && c.distance_m() < min_sep) {
+        Add(path + ".distance_m", FormatNumber(c.distance_m()) +
+                                      " m is under reference.min_separation_m " +
+                                      FormatNumber(min_sep) + " m: refused");
+      }
+      if (c.has_at_s() && c.at_s() < last_at) {
+        Add(path + ".at_s", "changes must be in time order (" + FormatNumber(c.at_s()) +
+                                " s comes after " + FormatNumber(last_at) + " s)");
+      }
+      if (c.has_at_s()) last_at = c.at_s();
+    }
   }
 
   const Document& doc_;
+  bool manipulator_ = false;
   std::vector<Issue> issues_;
 };
 
@@ -1032,7 +1090,8 @@ void ApplyDefaults(Message* m) {
       }
     } else if (is_message) {
       if (r->HasField(*m, f) ||
-          (f->real_containing_oneof() == nullptr && HoldsDefaults(f->message_type()))) {
+          (f->real_containing_oneof() == nullptr && !SpecOf(f).presence_selects() &&
+           HoldsDefaults(f->message_type()))) {
         ApplyDefaults(r->MutableMessage(m, f));
       }
     } else if (f->has_presence() && !r->HasField(*m, f) && SpecOf(f).has_default_value()) {
@@ -1246,7 +1305,9 @@ std::string describe_schema() {
       "    row-major); full is symmetric; the matrix is positive definite.\n"
       "  - coordination.gains: kp, kd, l1, l2 always; lambda for feedback STATE; a and b for\n"
       "    scheme VIRTUAL_VEHICLE with feedback OUTPUT.\n"
-      "  - coordination.scheme VIRTUAL_VEHICLE is not implemented yet.\n"
+      "  - coordination.gains.a and .b (virtual vehicle, output feedback) must be diagonal.\n"
+      "  - reference.distance_m and every setpoint_changes[].distance_m must be at least\n"
+      "    reference.min_separation_m; setpoint changes must be in time order.\n"
       "  - Each leader.plan[] element sets exactly one manoeuvre kind.\n"
       "\nDefaults not expressible per field:\n"
       "  - leader.autopilot absent, or its kp or kd absent: kp diag [0.25, 0.25, 0.25],\n"

@@ -6,6 +6,8 @@ add_library(alongside_control
   leader_autopilot.cc
   measurement_front_end.cc
   observer_controller.cc
+  trapezoid_line.cc
+  virtual_vehicle.cc
 )
 add_library(alongside::control ALIAS alongside_control)
 target_include_directories(alongside_control PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

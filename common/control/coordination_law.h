@@ -15,6 +15,8 @@
 
 namespace alongside::control {
 
+class MeasurementFrontEnd;
+
 /// Measurements available at one control step.
 struct CoordinationMeasurements {
   /// Time the measurements were taken, s.
@@ -47,6 +49,9 @@ struct CoordinationEstimates {
   /// Follower estimates x_hat, x_dot_hat (output feedback; equal to the measurements else).
   Eigen::Vector3d x_hat_n = Eigen::Vector3d::Zero();
   Eigen::Vector3d x_dot_hat_n = Eigen::Vector3d::Zero();
+  /// Virtual-vehicle pose x_v (virtual-vehicle scheme; zero for the observer-controller).
+  /// There e_hat_n = x_v - x_r (the virtual error e_v) and e_tilde_n = x - x_v.
+  Eigen::Vector3d x_v_n = Eigen::Vector3d::Zero();
   /// Whether this step had a fresh leader report.
   bool leader_fresh = false;
 };
@@ -79,8 +84,12 @@ class CoordinationLaw {
   /// @throws std::invalid_argument for dt_s <= 0, non-finite inputs, or a missing follower
   ///         velocity in a state-feedback scheme.
   virtual CoordinationCommand step(const CoordinationMeasurements& m, double dt_s) = 0;
-  /// Changes the desired offset from the leader (takes effect at the next step).
-  virtual void set_reference(const ReferenceOffset& offset) = 0;
+  /// Changes the desired offset from the leader (takes effect at the next step; smoothly if
+  /// dynamic synchronization is enabled on the front end).
+  /// @throws std::invalid_argument if refused (non-finite, under the minimum separation).
+  void set_reference(const ReferenceOffset& offset);
+  /// The shared input stage: heading unwrapping, reference vehicle, dynamic synchronization.
+  virtual MeasurementFrontEnd& front_end() = 0;
   virtual std::string_view scheme() const = 0;    ///< "observer_controller" | "virtual_vehicle"
   virtual std::string_view feedback() const = 0;  ///< "state" | "output"
 };

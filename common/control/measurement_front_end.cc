@@ -38,6 +38,14 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
   if (m.leader_eta_n) {
     Eigen::Vector3d eta_m = *m.leader_eta_n;
     eta_m.z() = leader_heading_.unwrap(eta_m.z());
+    if (pending_) {
+      if (sync_ && sync_started_) {
+        // Keep the shaped reference continuous across the change, then glide (4.80).
+        eps_ += reference_pose(eta_m, offset_) - reference_pose(eta_m, *pending_);
+      }
+      offset_ = *pending_;
+      pending_.reset();
+    }
     out.x_r_n = reference_pose(eta_m, offset_);
   }
   out.x_n = m.follower_eta_n;
@@ -50,7 +58,75 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     out.x_n.z() = follower_heading_.unwrap(out.x_n.z());
   }
   out.x_dot_n = m.follower_eta_dot_n;
+
+  if (sync_) {
+    if (!sync_started_ && out.x_r_n) {
+      eps_ = out.x_n - *out.x_r_n;  // start at the follower's actual offset
+      sync_started_ = true;
+    }
+    if (out.x_r_n) *out.x_r_n += eps_;
+    if (sync_started_) advance_sync(dt_s);
+  }
   return out;
+}
+
+void MeasurementFrontEnd::set_reference(const ReferenceOffset& offset) {
+  if (!std::isfinite(offset.distance_m) || !std::isfinite(offset.bearing_rad) ||
+      !std::isfinite(offset.heading_offset_rad)) {
+    throw std::invalid_argument("reference offset must be finite");
+  }
+  if (offset.distance_m < min_separation_m_) {
+    throw std::invalid_argument("reference distance " + std::to_string(offset.distance_m) +
+                                " m is under the minimum separation " +
+                                std::to_string(min_separation_m_) + " m: refused");
+  }
+  pending_ = offset;
+}
+
+void MeasurementFrontEnd::set_min_separation(double min_separation_m) {
+  if (!std::isfinite(min_separation_m) || min_separation_m < 0.0) {
+    throw std::invalid_argument("minimum separation must be finite and >= 0");
+  }
+  if (reference().distance_m < min_separation_m) {
+    throw std::invalid_argument("reference distance " + std::to_string(reference().distance_m) +
+                                " m is under the minimum separation " +
+                                std::to_string(min_separation_m) + " m");
+  }
+  min_separation_m_ = min_separation_m;
+}
+
+void MeasurementFrontEnd::enable_dynamic_sync(const DynamicSyncParams& params) {
+  if (!(params.lambda > 0.0) || !std::isfinite(params.lambda) ||
+      !(params.omega_rad_s.array() > 0.0).all() || !params.omega_rad_s.allFinite()) {
+    throw std::invalid_argument("dynamic synchronization needs lambda > 0 and Omega > 0");
+  }
+  sync_ = params;
+}
+
+void MeasurementFrontEnd::advance_sync(double dt_s) {
+  // d3(eps) = Omega^3 (eps_d - eps) - (2 lambda + 1) (Omega^2 d(eps) + Omega d2(eps)), eps_d = 0.
+  const Eigen::Array3d w = sync_->omega_rad_s.array();
+  const double k = 2.0 * sync_->lambda + 1.0;
+  const auto jerk = [&](const Eigen::Vector3d& e, const Eigen::Vector3d& ed,
+                        const Eigen::Vector3d& edd) -> Eigen::Vector3d {
+    return (-w.cube() * e.array() - k * w.square() * ed.array() - k * w * edd.array()).matrix();
+  };
+  const double h = dt_s;
+  const Eigen::Vector3d e0 = eps_, v0 = eps_dot_, a0 = eps_ddot_;
+  const Eigen::Vector3d j1 = jerk(e0, v0, a0);
+  const Eigen::Vector3d e2 = e0 + 0.5 * h * v0, v2 = v0 + 0.5 * h * a0, a2 = a0 + 0.5 * h * j1;
+  const Eigen::Vector3d j2 = jerk(e2, v2, a2);
+  const Eigen::Vector3d e3 = e0 + 0.5 * h * v2, v3 = v0 + 0.5 * h * a2, a3 = a0 + 0.5 * h * j2;
+  const Eigen::Vector3d j3 = jerk(e3, v3, a3);
+  const Eigen::Vector3d e4 = e0 + h * v3, v4 = v0 + h * a3, a4 = a0 + h * j3;
+  const Eigen::Vector3d j4 = jerk(e4, v4, a4);
+  eps_ = e0 + (h / 6.0) * (v0 + 2.0 * v2 + 2.0 * v3 + v4);
+  eps_dot_ = v0 + (h / 6.0) * (a0 + 2.0 * a2 + 2.0 * a3 + a4);
+  eps_ddot_ = a0 + (h / 6.0) * (j1 + 2.0 * j2 + 2.0 * j3 + j4);
+}
+
+void CoordinationLaw::set_reference(const ReferenceOffset& offset) {
+  front_end().set_reference(offset);
 }
 
 }  // namespace alongside::control

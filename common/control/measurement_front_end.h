@@ -1,7 +1,20 @@
 #pragma once
 // Shared input stage of every vessel coordination scheme: checks the measurements, unwraps
-// both headings into continuous angles (coordination.md sec. 10) and forms the reference
-// vehicle pose x_r = x_m + R(psi_m) d_r (Sec. 2.2.5).
+// both headings into continuous angles (coordination.md sec. 10), forms the reference
+// vehicle pose x_r = x_m + R(psi_m) d_r (Sec. 2.2.5), and optionally shapes it by dynamic
+// synchronization (Sec. 4.5, coordination.md sec. 6):
+//
+//   x_r' = x_r + eps,
+//   d3(eps) + (2 lambda + 1) Omega d2(eps) + (2 lambda + 1) Omega^2 d(eps)
+//           + Omega^3 eps = Omega^3 eps_d,   eps_d = 0                                (4.80)
+//
+// (a first-order low-pass cascaded with a mass-spring-damper, per axis, NED; dk = k-th time
+// derivative). eps starts at the follower's actual offset from the reference,
+// eps(0) = x(0) - x_r(0), so the approach from a distant start is smooth; when the offset
+// (d, gamma, alpha) changes, eps jumps by x_r(old) - x_r(new) so the shaped reference is
+// continuous, then glides to the new station. The scheme's estimator sees the shaped
+// reference (its motion is part of what it estimates); eps is integrated by RK4 at the
+// control step.
 
 #include <Eigen/Core>
 #include <optional>
@@ -10,6 +23,12 @@
 #include "common/model/angles.h"
 
 namespace alongside::control {
+
+/// Parameters of the reference model (4.80): lambda > 0, Omega > 0 per axis (rad/s).
+struct DynamicSyncParams {
+  double lambda = 0.77;
+  Eigen::Vector3d omega_rad_s = Eigen::Vector3d::Constant(0.2);
+};
 
 class MeasurementFrontEnd {
  public:
@@ -25,11 +44,34 @@ class MeasurementFrontEnd {
   ///         missing velocity when `need_velocity`.
   Processed process(const CoordinationMeasurements& m, double dt_s, bool need_velocity);
 
-  void set_reference(const ReferenceOffset& offset) { offset_ = offset; }
-  const ReferenceOffset& reference() const { return offset_; }
+  /// Changes the offset from the leader: at once without dynamic synchronization, smoothly
+  /// with it (from the next step).
+  /// @throws std::invalid_argument for a non-finite offset or a distance under the minimum
+  ///         separation (refused, never clamped).
+  void set_reference(const ReferenceOffset& offset);
+  const ReferenceOffset& reference() const { return pending_ ? *pending_ : offset_; }
+
+  /// @throws std::invalid_argument unless lambda > 0 and every Omega > 0.
+  void enable_dynamic_sync(const DynamicSyncParams& params);
+  bool dynamic_sync_enabled() const { return sync_.has_value(); }
+  /// The shaping offset eps (NED), zero without dynamic synchronization.
+  const Eigen::Vector3d& sync_offset_n() const { return eps_; }
+
+  /// Smallest distance d that set_reference accepts, m (default 0).
+  /// @throws std::invalid_argument if the current offset is already closer.
+  void set_min_separation(double min_separation_m);
 
  private:
+  void advance_sync(double dt_s);
+
   ReferenceOffset offset_;
+  std::optional<ReferenceOffset> pending_;
+  double min_separation_m_ = 0.0;
+  std::optional<DynamicSyncParams> sync_;
+  bool sync_started_ = false;
+  Eigen::Vector3d eps_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d eps_dot_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d eps_ddot_ = Eigen::Vector3d::Zero();
   model::AngleUnwrapper leader_heading_;
   model::AngleUnwrapper follower_heading_;
 };

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/control/rk4_averaged.h"
 #include "common/model/angles.h"
 
 namespace alongside::control {
@@ -27,23 +28,6 @@ void check_spd(const Eigen::Matrix3d& k, const char* name) {
     return;
   }
   throw std::invalid_argument(why.str());
-}
-
-// One step of classic RK4 on a fixed-size state, with the stage outputs averaged with the
-// same weights (1, 2, 2, 1) / 6. `f(z)` returns {z_dot, output}.
-template <int N, typename F>
-auto rk4_averaged(const Eigen::Matrix<double, N, 1>& z0, double h, F&& f) {
-  const auto [k1, o1] = f(z0);
-  const auto [k2, o2] = f(Eigen::Matrix<double, N, 1>(z0 + 0.5 * h * k1));
-  const auto [k3, o3] = f(Eigen::Matrix<double, N, 1>(z0 + 0.5 * h * k2));
-  const auto [k4, o4] = f(Eigen::Matrix<double, N, 1>(z0 + h * k3));
-  struct Result {
-    Eigen::Matrix<double, N, 1> z;
-    Vec3 mean_output;
-    decltype(o1) first;
-  };
-  return Result{z0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4),
-                (o1.tau_b + 2.0 * o2.tau_b + 2.0 * o3.tau_b + o4.tau_b) / 6.0, o1};
 }
 
 }  // namespace
@@ -91,7 +75,7 @@ namespace {
 using SfZ = Eigen::Matrix<double, 15, 1>;
 
 struct SfOut {
-  Vec3 tau_b, tau_n, x_dot_r_hat, x_ddot_r_hat, e_tilde;
+  Vec3 tau, tau_n, x_dot_r_hat, x_ddot_r_hat, e_tilde;
 };
 
 struct SfLaw {
@@ -114,7 +98,7 @@ struct SfLaw {
     const Vec3 y_hat_ddot = o.x_ddot_r_hat - g.lambda * e_hat_dot;                  // (C.15)
     o.tau_n = t.inertia * y_hat_ddot + t.coriolis_damping * y_hat_dot + t.gravity - g.kd * s_hat -
               g.kp * e;  // (3.9)
-    o.tau_b = m.actuator_from_generalized(x, o.tau_n);
+    o.tau = m.actuator_from_generalized(x, o.tau_n);
     o.x_dot_r_hat = y_hat_dot + g.lambda * e_hat;
     SfZ dz = SfZ::Zero();
     dz.segment<3>(3) = e_hat_dot;
@@ -157,7 +141,7 @@ CoordinationCommand ObserverControllerStateFeedback::step(const CoordinationMeas
   state_.e_hat_n = r.z.segment<3>(3);
   state_.s_hat_n = r.z.segment<3>(6);
 
-  set_thrust(cmd, in.x_n, r.mean_output, r.first.tau_b);
+  set_thrust(cmd, in.x_n, r.mean_tau, r.first.tau);
   CoordinationEstimates& est = cmd.estimates;
   est.leader_fresh = in.x_r_n.has_value();
   est.e_n = e;
@@ -182,7 +166,7 @@ namespace {
 using OfZ = Eigen::Matrix<double, 18, 1>;
 
 struct OfOut {
-  Vec3 tau_b, tau_n, x_dot_r_hat, x_ddot_r_hat, e_tilde;
+  Vec3 tau, tau_n, x_dot_r_hat, x_ddot_r_hat, e_tilde;
 };
 
 struct OfLaw {
@@ -209,7 +193,7 @@ struct OfLaw {
         -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde) + g.l2 * x_tilde;  // (3.38)
     o.tau_n = t.inertia * o.x_ddot_r_hat + t.coriolis_damping * o.x_dot_r_hat + t.gravity -
               g.kd * e_dot_hat - g.kp * e;  // (3.33)
-    o.tau_b = m.actuator_from_generalized(x, o.tau_n);
+    o.tau = m.actuator_from_generalized(x, o.tau_n);
     OfZ dz = OfZ::Zero();
     if (predict_measurement) {
       dz.segment<3>(0) = x_dot_hat - o.x_dot_r_hat;  // = e_dot_hat
@@ -256,7 +240,7 @@ CoordinationCommand ObserverControllerOutputFeedback::step(const CoordinationMea
   state_.x_hat_n = r.z.segment<3>(12);
   state_.x_dot_hat_n = r.z.segment<3>(15);
 
-  set_thrust(cmd, in.x_n, r.mean_output, r.first.tau_b);
+  set_thrust(cmd, in.x_n, r.mean_tau, r.first.tau);
   CoordinationEstimates& est = cmd.estimates;
   est.leader_fresh = in.x_r_n.has_value();
   est.e_n = e;

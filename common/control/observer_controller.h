@@ -72,7 +72,7 @@ void check_gains(const ObserverControllerGains& gains, bool need_lambda);
 /// and estimator initialisation.
 class ObserverControllerBase : public CoordinationLaw {
  public:
-  void set_reference(const ReferenceOffset& offset) override { front_end_.set_reference(offset); }
+  MeasurementFrontEnd& front_end() override { return front_end_; }
   std::string_view scheme() const override { return "observer_controller"; }
 
  protected:

@@ -4,6 +4,7 @@ add_library(alongside_model
   vessel.cc
   plant.cc
   disturbances.cc
+  two_link_arm.cc
 )
 add_library(alongside::model ALIAS alongside_model)
 target_include_directories(alongside_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

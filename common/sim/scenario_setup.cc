@@ -70,10 +70,58 @@ control::ManoeuvrePlan plan(const config::Leader& leader, const Eigen::Vector3d&
   return p;
 }
 
+Eigen::Vector2d point(const config::Point2& p) { return {p.x_m(), p.y_m()}; }
+
+model::TwoLinkArmParameters arm(config::ArmModel m, const char* field) {
+  switch (m) {
+    case config::THESIS_LEADER_ARM:
+      return model::thesis_leader_arm();
+    case config::THESIS_FOLLOWER_ARM:
+      return model::thesis_follower_arm();
+    default:
+      throw config::ConfigError(std::string(field) + ": no arm model given", "", 0, field);
+  }
+}
+
+ManipulatorSetup manipulator(const config::Manipulator& m) {
+  ManipulatorSetup ms;
+  ms.leader_arm = arm(m.leader_arm(), "manipulator.leader_arm");
+  ms.follower_arm = arm(m.follower_arm(), "manipulator.follower_arm");
+  ms.leader_initial_m = point(m.leader_initial());
+  ms.follower_initial_m = point(m.follower_initial());
+  ms.virtual_initial_m = point(m.virtual_initial());
+  ms.line_from_m = point(m.line_from());
+  ms.line_to_m = point(m.line_to());
+  ms.line_duration_s = m.line_duration_s();
+  ms.leader_kp_1_s2 = m.leader_kp_1_s2();
+  ms.leader_kd_1_s = m.leader_kd_1_s();
+  ms.offset_m << m.offset_x_m(), m.offset_y_m();
+  return ms;
+}
+
 }  // namespace
 
 SimulationSetup setup_from_config(const config::Scenario& sc) {
   SimulationSetup s;
+  if (sc.has_manipulator()) {
+    s.scenario_id = sc.id();
+    s.duration_s = sc.duration_s();
+    s.control_rate_hz = sc.control_rate_hz();
+    s.plant_rate_hz = sc.plant_rate_hz();
+    s.seed = sc.seed();
+    s.scheme = Scheme::kVirtualVehicle;
+    s.feedback = Feedback::kState;
+    const config::Gains& g = sc.coordination().gains();
+    s.gains.kp = config::gain_matrix(g.kp());
+    s.gains.kd = config::gain_matrix(g.kd());
+    s.gains.l1 = config::gain_matrix(g.l1());
+    s.gains.l2 = config::gain_matrix(g.l2());
+    s.gains.lambda = config::gain_matrix(g.lambda());
+    s.acceleration_feedforward = sc.coordination().acceleration_feedforward();
+    s.control_model_scale = sc.control_model().parameter_scale();
+    s.manipulator = manipulator(sc.manipulator());
+    return s;
+  }
   s.scenario_id = sc.id();
   s.duration_s = sc.duration_s();
   s.control_rate_hz = sc.control_rate_hz();
@@ -108,6 +156,19 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.gains.l1 = config::gain_matrix(g.l1());
   s.gains.l2 = config::gain_matrix(g.l2());
   if (g.has_lambda()) s.gains.lambda = config::gain_matrix(g.lambda());
+  if (g.has_a()) s.gains.a = config::gain_matrix(g.a());
+  if (g.has_b()) s.gains.b = config::gain_matrix(g.b());
+  s.acceleration_feedforward = c.acceleration_feedforward();
+  if (c.dynamic_sync().enabled()) {
+    const config::DynamicSync& d = c.dynamic_sync();
+    s.dynamic_sync = control::DynamicSyncParams{
+        d.lambda(), Eigen::Vector3d(d.omega_n_rad_s(), d.omega_e_rad_s(), d.omega_psi_rad_s())};
+  }
+  s.min_separation_m = sc.reference().min_separation_m();
+  for (const config::SetpointChange& ch : sc.setpoint_changes()) {
+    s.setpoint_changes.push_back(
+        {ch.at_s(), {ch.distance_m(), ch.bearing_rad(), ch.heading_offset_rad()}});
+  }
   if (c.has_estimator()) {
     if (c.estimator().has_initial_pose()) {
       s.estimator_initial.follower_pose_guess_n = pose(c.estimator().initial_pose());

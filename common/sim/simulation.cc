@@ -5,7 +5,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/control/trapezoid_line.h"
 #include "common/model/angles.h"
+#include "common/model/two_link_arm.h"
 
 namespace alongside::sim {
 namespace {
@@ -38,22 +40,47 @@ std::string feedback_name(Feedback f) { return f == Feedback::kState ? "state" :
 }  // namespace
 
 std::unique_ptr<control::CoordinationLaw> make_coordination_law(const SimulationSetup& setup) {
+  // The output-feedback observer-controller assumes linear damping (Assumption 3.1); the
+  // virtual vehicle's output feedback uses the full damping d* (4.40).
   const bool linear_only =
-      setup.control_model_linear_damping_only || setup.feedback == Feedback::kOutput;
+      setup.control_model_linear_damping_only ||
+      (setup.scheme == Scheme::kObserverController && setup.feedback == Feedback::kOutput);
   auto control_model = std::make_shared<const model::VesselModel>(
       model::with_model_errors(setup.follower_params, setup.control_model_scale, linear_only));
-  if (setup.scheme != Scheme::kObserverController) {
-    throw std::invalid_argument("scheme virtual_vehicle is not implemented yet");
+  const CoordinationGains& g = setup.gains;
+  std::unique_ptr<control::CoordinationLaw> law;
+  if (setup.scheme == Scheme::kVirtualVehicle) {
+    const control::VirtualVehicleGains<3> vv{g.kp, g.kd, g.l1, g.l2, g.lambda, g.a, g.b};
+    law = std::make_unique<control::VirtualVehicle>(
+        control_model, vv,
+        setup.feedback == Feedback::kState ? control::VirtualVehicleFeedback::kState
+                                           : control::VirtualVehicleFeedback::kOutput,
+        setup.acceleration_feedforward, setup.reference,
+        setup.estimator_initial.follower_pose_guess_n, setup.discretization);
+  } else {
+    const control::ObserverControllerGains oc{g.kp, g.kd, g.l1, g.l2, g.lambda};
+    if (setup.feedback == Feedback::kState) {
+      law = std::make_unique<control::ObserverControllerStateFeedback>(
+          control_model, oc, setup.reference, setup.estimator_initial, setup.discretization);
+    } else {
+      law = std::make_unique<control::ObserverControllerOutputFeedback>(
+          control_model, oc, setup.reference, setup.estimator_initial, setup.discretization);
+    }
   }
-  if (setup.feedback == Feedback::kState) {
-    return std::make_unique<control::ObserverControllerStateFeedback>(
-        control_model, setup.gains, setup.reference, setup.estimator_initial, setup.discretization);
-  }
-  return std::make_unique<control::ObserverControllerOutputFeedback>(
-      control_model, setup.gains, setup.reference, setup.estimator_initial, setup.discretization);
+  law->front_end().set_min_separation(setup.min_separation_m);
+  if (setup.dynamic_sync) law->front_end().enable_dynamic_sync(*setup.dynamic_sync);
+  return law;
 }
 
-Summary run(const SimulationSetup& setup, const RunOptions& options) {
+namespace {
+
+// Rates: the control period and the number of plant steps in it.
+struct Timing {
+  double dt_c, dt_p;
+  long substeps, n_steps;
+};
+
+Timing timing(const SimulationSetup& setup) {
   if (!(setup.duration_s > 0.0) || !(setup.control_rate_hz > 0.0) || !(setup.plant_rate_hz > 0.0)) {
     throw std::invalid_argument(
         "simulation: duration_s, control_rate_hz and plant_rate_hz must be > 0");
@@ -67,8 +94,185 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
                                 std::to_string(setup.control_rate_hz) + ")");
   }
   const double dt_c = 1.0 / setup.control_rate_hz;
-  const double dt_p = dt_c / static_cast<double>(substeps);
-  const long n_steps = std::lround(setup.duration_s * setup.control_rate_hz);
+  return {dt_c, dt_c / static_cast<double>(substeps), substeps,
+          std::lround(setup.duration_s * setup.control_rate_hz)};
+}
+
+// Run statistics, fed one control-step Sample at a time (the --summary-json figures).
+class Metrics {
+ public:
+  Metrics(const SimulationSetup& setup, const RunOptions& options) : options_(options) {
+    sum_.scenario = setup.scenario_id;
+    sum_.scheme = scheme_name(setup.scheme);
+    sum_.feedback = feedback_name(setup.feedback);
+    sum_.steady_from_s = options.steady_from_s.value_or(0.5 * setup.duration_s);
+  }
+
+  void fail(const std::string& signal, double t_s, std::string failure = {}) {
+    sum_.finite = false;
+    sum_.non_finite_signal = signal;
+    sum_.non_finite_time_s = t_s;
+    sum_.failure = std::move(failure);
+  }
+
+  /// @param work_j the applied thrust's work over the coming step, J.
+  void add(const Sample& s, double dt_c, double work_j) {
+    ++steps_;
+    if (s.saturated) ++saturated_;
+    sum_.max_abs_tau_b = sum_.max_abs_tau_b.cwiseMax(s.tau_b_applied.cwiseAbs());
+    sum_.thrust_energy_j += work_j;
+    if (s.position_error_m >= options_.settling_threshold_m) {
+      last_unsettled_t_ = s.t_s;
+      unsettled_at_end_ = true;
+    } else {
+      unsettled_at_end_ = false;
+    }
+    if (s.t_s >= sum_.steady_from_s - 1e-9) {
+      ++steady_n_;
+      sum_sq_ += s.position_error_m * s.position_error_m;
+      sum_.max_position_error_m = std::max(sum_.max_position_error_m, s.position_error_m);
+      sum_.max_heading_error_rad = std::max(sum_.max_heading_error_rad, s.heading_error_rad);
+      sum_.max_velocity_error_m_s = std::max(sum_.max_velocity_error_m_s, s.velocity_error_m_s);
+    }
+    dt_c_ = dt_c;
+    if (options_.on_sample) options_.on_sample(s);
+  }
+
+  Summary finish(double t_end_s, bool stopped_early) {
+    sum_.duration_s = t_end_s;
+    sum_.stopped_early = stopped_early;
+    sum_.rms_position_error_m =
+        steady_n_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(steady_n_)) : 0.0;
+    sum_.saturated_fraction =
+        steps_ > 0 ? static_cast<double>(saturated_) / static_cast<double>(steps_) : 0.0;
+    if (sum_.finite && !unsettled_at_end_) {
+      sum_.settling_time_s = last_unsettled_t_ < 0.0 ? 0.0 : last_unsettled_t_ + dt_c_;
+    }
+    return sum_;
+  }
+
+ private:
+  const RunOptions& options_;
+  Summary sum_;
+  double last_unsettled_t_ = -1.0;
+  bool unsettled_at_end_ = false;
+  double sum_sq_ = 0.0, dt_c_ = 0.0;
+  long steady_n_ = 0, saturated_ = 0, steps_ = 0;
+};
+
+bool stop_requested(const RunOptions& options) {
+  return options.should_stop && options.should_stop();
+}
+
+// The manipulator case (Sec. 4.4): leader arm on its line under computed torque, follower arm
+// under the virtual manipulator (the virtual-vehicle state-feedback law on the operational-
+// space model). Samples carry x, y in the N, E slots, the end-effector velocity in the u, v
+// slots and the joint torques (N m) in the thrust slots.
+Summary run_manipulator(const SimulationSetup& setup, const RunOptions& options) {
+  const Timing tm = timing(setup);
+  const ManipulatorSetup& ms = *setup.manipulator;
+  const model::TwoLinkArmModel leader_model(ms.leader_arm);
+  const model::TwoLinkArmModel follower_model(ms.follower_arm);
+  model::TwoLinkArmParameters control_params = ms.follower_arm;
+  for (double* p : {&control_params.link_mass_kg, &control_params.link_inertia_kg_m2,
+                    &control_params.motor_mass_kg, &control_params.motor_inertia_kg_m2}) {
+    *p *= setup.control_model_scale;
+  }
+  auto control_model = std::make_shared<const model::TwoLinkArmModel>(control_params);
+  const control::TrapezoidalLine line(ms.line_from_m, ms.line_to_m, ms.line_duration_s);
+  const control::ArmTrackingController leader_ctrl(
+      leader_model, {ms.leader_kp_1_s2 * Eigen::Matrix2d::Identity(),
+                     ms.leader_kd_1_s * Eigen::Matrix2d::Identity()});
+  const CoordinationGains& g = setup.gains;
+  const control::VirtualVehicleGains<2> gains{
+      g.kp.topLeftCorner<2, 2>(), g.kd.topLeftCorner<2, 2>(),     g.l1.topLeftCorner<2, 2>(),
+      g.l2.topLeftCorner<2, 2>(), g.lambda.topLeftCorner<2, 2>(), g.a.topLeftCorner<2, 2>(),
+      g.b.topLeftCorner<2, 2>()};
+  control::VirtualVehicleCore<2> law(control_model, gains, control::VirtualVehicleFeedback::kState,
+                                     setup.acceleration_feedforward, ms.virtual_initial_m,
+                                     setup.discretization);
+
+  model::ArmState leader = model::arm_state_from_task(leader_model, ms.leader_initial_m);
+  model::ArmState follower = model::arm_state_from_task(follower_model, ms.follower_initial_m);
+  Metrics metrics(setup, options);
+  const auto planar = [](const Eigen::Vector2d& v) { return Eigen::Vector3d(v.x(), v.y(), 0.0); };
+  double t = 0.0;
+  bool stopped = false;
+  for (long k = 0; k <= tm.n_steps; ++k) {
+    t = static_cast<double>(k) * tm.dt_c;
+    const Eigen::Vector2d x_m = model::end_effector_position_m(leader_model, leader);
+    const Eigen::Vector2d v_m = model::end_effector_velocity_m_s(leader_model, leader);
+    const Eigen::Vector2d x = model::end_effector_position_m(follower_model, follower);
+    const Eigen::Vector2d v = model::end_effector_velocity_m_s(follower_model, follower);
+    Sample s;
+    s.t_s = t;
+    s.leader.eta_n = planar(x_m);
+    s.leader.nu_b = planar(v_m);
+    s.follower.eta_n = planar(x);
+    s.follower.nu_b = planar(v);
+    std::string bad;
+    if (first_non_finite(s.leader.eta_n, "leader.x_m", bad) ||
+        first_non_finite(s.leader.nu_b, "leader.x_dot_m_s", bad) ||
+        first_non_finite(s.follower.eta_n, "follower.x_m", bad) ||
+        first_non_finite(s.follower.nu_b, "follower.x_dot_m_s", bad)) {
+      metrics.fail(bad, t);
+      break;
+    }
+    s.leader_eta_dot_n = s.leader.nu_b;
+    s.follower_eta_dot_n = s.follower.nu_b;
+    const Eigen::Vector2d x_r = x_m + ms.offset_m;
+    s.x_r_n = planar(x_r);
+    s.x_dot_r_n = planar(v_m);
+    control::VirtualVehicleCore<2>::Output o;
+    try {
+      o = law.step(x_r, x, v, tm.dt_c);
+    } catch (const std::domain_error& e) {
+      // The operational-space model has no inverse at a singular configuration.
+      metrics.fail("follower.q", t, e.what());
+      break;
+    }
+    if (first_non_finite(planar(o.tau_act), "tau_q", bad) ||
+        first_non_finite(planar(o.x_v), "estimates.x_v", bad)) {
+      metrics.fail(bad, t);
+      break;
+    }
+    s.tau_b_commanded = planar(o.tau_act);
+    s.tau_b_applied = s.tau_b_commanded;
+    s.estimates.x_r_n = s.x_r_n;
+    s.estimates.x_dot_r_hat_n = planar(o.x_dot_v);
+    s.estimates.x_ddot_r_hat_n = planar(o.x_ddot_v);
+    s.estimates.e_n = planar(x - x_r);
+    s.estimates.e_hat_n = planar(o.x_v - x_r);
+    s.estimates.e_tilde_n = planar(x - o.x_v);
+    s.estimates.s_hat_n = planar(o.s);
+    s.estimates.x_hat_n = s.follower.eta_n;
+    s.estimates.x_dot_hat_n = s.follower.nu_b;
+    s.estimates.x_v_n = planar(o.x_v);
+    s.estimates.leader_fresh = true;
+    s.position_error_m = (x - x_r).norm();
+    s.velocity_error_m_s = (v - v_m).norm();
+    const Eigen::Vector2d q_dot = follower.q_dot_rad_s;
+    metrics.add(s, tm.dt_c, std::abs(o.tau_act.dot(q_dot)) * tm.dt_c);
+    if (k == tm.n_steps) break;
+    if (stop_requested(options)) {
+      stopped = true;
+      break;
+    }
+    for (long j = 0; j < tm.substeps; ++j) {
+      const double tp = t + static_cast<double>(j) * tm.dt_p;
+      const Eigen::Vector2d tau_leader = leader_ctrl.joint_torque_nm(leader, line.at(tp));
+      leader = model::step_rk4(leader_model, leader, tau_leader, tm.dt_p);
+      follower = model::step_rk4(follower_model, follower, o.tau_act, tm.dt_p);
+    }
+  }
+  return metrics.finish(t, stopped);
+}
+
+}  // namespace
+
+Summary run(const SimulationSetup& setup, const RunOptions& options) {
+  if (setup.manipulator) return run_manipulator(setup, options);
+  const Timing tm = timing(setup);
 
   const model::VesselModel leader_model(setup.leader_params);
   const model::VesselModel follower_model(setup.follower_params);
@@ -86,26 +290,23 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
   model::MeasurementNoise follower_meas(env.measurement_n, env.measurement_sigma_n,
                                         env.velocity_measurement_sigma_n,
                                         env.measurement_clip_sigmas, split_mix(seed));
-
-  Summary sum;
-  sum.scenario = setup.scenario_id;
-  sum.scheme = scheme_name(setup.scheme);
-  sum.feedback = feedback_name(setup.feedback);
-  sum.steady_from_s = options.steady_from_s.value_or(0.5 * setup.duration_s);
   const bool state_feedback = setup.feedback == Feedback::kState;
 
+  Metrics metrics(setup, options);
   model::VesselState leader = setup.leader_initial;
   model::VesselState follower = setup.follower_initial;
-  double last_unsettled_t = -1.0;
-  bool last_unsettled_is_final = false;
-  double sum_sq = 0.0;
-  long steady_n = 0;
-  long saturated_n = 0;
-  long steps_run = 0;
+  control::ReferenceOffset reference = setup.reference;  // the offset in force (truth)
+  size_t next_change = 0;
   double t = 0.0;
+  bool stopped = false;
 
-  for (long k = 0; k <= n_steps; ++k) {
-    t = static_cast<double>(k) * dt_c;
+  for (long k = 0; k <= tm.n_steps; ++k) {
+    t = static_cast<double>(k) * tm.dt_c;
+    while (next_change < setup.setpoint_changes.size() &&
+           setup.setpoint_changes[next_change].at_s <= t + 1e-9) {
+      reference = setup.setpoint_changes[next_change++].offset;
+      law->set_reference(reference);
+    }
     Sample s;
     s.t_s = t;
     s.leader = leader;
@@ -115,84 +316,54 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
         first_non_finite(leader.nu_b, "leader.nu_b", bad) ||
         first_non_finite(follower.eta_n, "follower.eta_n", bad) ||
         first_non_finite(follower.nu_b, "follower.nu_b", bad)) {
-      sum.finite = false;
-      sum.non_finite_signal = bad;
-      sum.non_finite_time_s = t;
+      metrics.fail(bad, t);
       break;
     }
     s.leader_eta_dot_n = leader.eta_dot_n();
     s.follower_eta_dot_n = follower.eta_dot_n();
-    s.x_r_n = control::reference_pose(leader.eta_n, setup.reference);
-    s.x_dot_r_n = control::reference_velocity(leader.eta_n, s.leader_eta_dot_n, setup.reference);
+    s.x_r_n = control::reference_pose(leader.eta_n, reference);
+    s.x_dot_r_n = control::reference_velocity(leader.eta_n, s.leader_eta_dot_n, reference);
 
     control::CoordinationMeasurements m;
     m.t_s = t;
     m.leader_eta_n = leader_meas.measure_pose(leader.eta_n, t);
     m.follower_eta_n = follower_meas.measure_pose(follower.eta_n, t);
     if (state_feedback) m.follower_eta_dot_n = follower_meas.measure_velocity(s.follower_eta_dot_n);
-    const control::CoordinationCommand cmd = law->step(m, dt_c);
+    const control::CoordinationCommand cmd = law->step(m, tm.dt_c);
     s.estimates = cmd.estimates;
     s.tau_b_commanded = cmd.tau_b;
     if (first_non_finite(cmd.tau_b, "tau_b", bad) ||
         first_non_finite(cmd.estimates.e_hat_n, "estimates.e_hat_n", bad) ||
         first_non_finite(cmd.estimates.x_dot_r_hat_n, "estimates.x_dot_r_hat_n", bad) ||
         first_non_finite(cmd.estimates.x_ddot_r_hat_n, "estimates.x_ddot_r_hat_n", bad)) {
-      sum.finite = false;
-      sum.non_finite_signal = bad;
-      sum.non_finite_time_s = t;
+      metrics.fail(bad, t);
       break;
     }
     s.tau_b_applied = cmd.tau_b;
     if (setup.follower_thrust_limits) {
       s.saturated = model::saturate(s.tau_b_applied, *setup.follower_thrust_limits);
     }
-
     s.position_error_m = (follower.eta_n.head<2>() - s.x_r_n.head<2>()).norm();
     s.heading_error_rad = std::abs(model::wrap_to_pi(follower.eta_n.z() - s.x_r_n.z()));
     s.velocity_error_m_s = (s.follower_eta_dot_n.head<2>() - s.x_dot_r_n.head<2>()).norm();
-
-    ++steps_run;
-    if (s.saturated) ++saturated_n;
-    sum.max_abs_tau_b = sum.max_abs_tau_b.cwiseMax(s.tau_b_applied.cwiseAbs());
-    if (s.position_error_m >= options.settling_threshold_m) {
-      last_unsettled_t = t;
-      last_unsettled_is_final = true;
-    } else {
-      last_unsettled_is_final = false;
-    }
-    if (t >= sum.steady_from_s - 1e-9) {
-      ++steady_n;
-      sum_sq += s.position_error_m * s.position_error_m;
-      sum.max_position_error_m = std::max(sum.max_position_error_m, s.position_error_m);
-      sum.max_heading_error_rad = std::max(sum.max_heading_error_rad, s.heading_error_rad);
-      sum.max_velocity_error_m_s = std::max(sum.max_velocity_error_m_s, s.velocity_error_m_s);
-    }
-    if (options.on_sample) options.on_sample(s);
-    if (k == n_steps) break;
-    if (options.should_stop && options.should_stop()) {
-      sum.stopped_early = true;
+    // Work of the applied thrust over the coming step (rectangle rule at the control rate).
+    metrics.add(s, tm.dt_c, std::abs(s.tau_b_applied.dot(follower.nu_b)) * tm.dt_c);
+    if (k == tm.n_steps) break;
+    if (stop_requested(options)) {
+      stopped = true;
       break;
     }
-
-    for (long j = 0; j < substeps; ++j) {
-      const double tp = t + static_cast<double>(j) * dt_p;
+    for (long j = 0; j < tm.substeps; ++j) {
+      const double tp = t + static_cast<double>(j) * tm.dt_p;
       const Eigen::Vector3d tau_leader = autopilot.thrust_b(tp, leader.eta_n, leader.eta_dot_n());
       const Eigen::Vector3d w_follower = follower_bias.sample(tp);
       leader = model::step_rk4(leader_model, leader, tau_leader, Eigen::Vector3d::Zero(),
-                               model::OceanCurrent{}, tp, dt_p);
+                               model::OceanCurrent{}, tp, tm.dt_p);
       follower = model::step_rk4(follower_model, follower, s.tau_b_applied, w_follower, env.current,
-                                 tp, dt_p);
+                                 tp, tm.dt_p);
     }
   }
-
-  sum.duration_s = t;
-  sum.rms_position_error_m = steady_n > 0 ? std::sqrt(sum_sq / static_cast<double>(steady_n)) : 0.0;
-  sum.saturated_fraction =
-      steps_run > 0 ? static_cast<double>(saturated_n) / static_cast<double>(steps_run) : 0.0;
-  if (sum.finite && !last_unsettled_is_final) {
-    sum.settling_time_s = last_unsettled_t < 0.0 ? 0.0 : last_unsettled_t + dt_c;
-  }
-  return sum;
+  return metrics.finish(t, stopped);
 }
 
 }  // namespace alongside::sim

@@ -10,13 +10,16 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/control/coordination_law.h"
 #include "common/control/leader_autopilot.h"
 #include "common/control/manoeuvre_plan.h"
 #include "common/control/observer_controller.h"
+#include "common/control/virtual_vehicle.h"
 #include "common/model/disturbances.h"
 #include "common/model/plant.h"
+#include "common/model/two_link_arm.h"
 #include "common/model/vessel.h"
 
 namespace alongside::sim {
@@ -36,6 +39,35 @@ struct EnvironmentSetup {
   Eigen::Vector3d measurement_sigma_n = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_measurement_sigma_n = Eigen::Vector3d::Zero();
   double measurement_clip_sigmas = 3.0;
+};
+
+/// Gains of whichever scheme runs (NED, symmetric positive definite; A, B positive diagonal).
+/// Lambda is used by state feedback, A and B by the virtual vehicle's output feedback.
+struct CoordinationGains {
+  Eigen::Matrix3d kp = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d kd = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d l1 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d l2 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d lambda = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d b = Eigen::Matrix3d::Identity();
+};
+
+/// A scheduled change of the reference offset.
+struct SetpointChange {
+  double at_s = 0.0;
+  control::ReferenceOffset offset;
+};
+
+/// The manipulator case (Sec. 4.4): two two-link arms in operational space, positions in
+/// their common base frame (m).
+struct ManipulatorSetup {
+  model::TwoLinkArmParameters leader_arm, follower_arm;
+  Eigen::Vector2d leader_initial_m, follower_initial_m, virtual_initial_m;
+  Eigen::Vector2d line_from_m, line_to_m;
+  double line_duration_s = 25.0;
+  double leader_kp_1_s2 = 200.0, leader_kd_1_s = 150.0;
+  Eigen::Vector2d offset_m = Eigen::Vector2d::Zero();  ///< x_r = x_m + offset
 };
 
 /// Everything one run needs, in SI units and radians. Built from a scenario config by
@@ -60,8 +92,16 @@ struct SimulationSetup {
   control::ReferenceOffset reference;
   Scheme scheme = Scheme::kObserverController;
   Feedback feedback = Feedback::kState;
-  control::ObserverControllerGains gains;
+  CoordinationGains gains;
+  /// Observer-controller: the guess of the follower pose and a velocity seed; virtual
+  /// vehicle: x_v(0) = follower_pose_guess_n.
   control::EstimatorInitialState estimator_initial;
+  /// Virtual vehicle only: x_ddot_v = -L2 e_v instead of (4.16) (beyond the thesis).
+  bool acceleration_feedforward = false;
+  /// Dynamic synchronization (4.80) of the approach and of every offset change.
+  std::optional<control::DynamicSyncParams> dynamic_sync;
+  double min_separation_m = 0.0;
+  std::vector<SetpointChange> setpoint_changes;  ///< in time order
   control::Discretization discretization = control::Discretization::kRk4Averaged;
 
   /// Control-model errors (Sec. 5.3): parameters scaled; D_N dropped.
@@ -69,6 +109,10 @@ struct SimulationSetup {
   bool control_model_linear_damping_only = false;
 
   EnvironmentSetup environment;
+
+  /// Present: a manipulator run (the vessel fields above are unused; scheme virtual vehicle,
+  /// state feedback; the top-left 2x2 block of each gain).
+  std::optional<ManipulatorSetup> manipulator;
 };
 
 /// One control step's signals (true states at t_s, what the scheme saw and commanded).
@@ -96,6 +140,9 @@ struct Summary {
   /// First non-finite signal, e.g. "follower.nu_b[1]", and its time; empty when finite.
   std::string non_finite_signal;
   double non_finite_time_s = 0.0;
+  /// Why the run stopped early if not for a non-finite value (e.g. a manipulator reaching a
+  /// singular configuration); "finite" is false then too. Empty otherwise.
+  std::string failure;
   std::optional<double> settling_time_s;  ///< error stays under the threshold after this
   double steady_from_s = 0.0;
   double max_position_error_m = 0.0;
@@ -104,7 +151,10 @@ struct Summary {
   double max_velocity_error_m_s = 0.0;
   Eigen::Vector3d max_abs_tau_b = Eigen::Vector3d::Zero();  ///< applied thrust, whole run
   double saturated_fraction = 0.0;  ///< share of control steps with any axis clipped
-  bool stopped_early = false;       ///< RunOptions::should_stop ended the run
+  /// Thrust energy: the mechanical work of the applied thrust, integral of |tau_b . nu_b| dt
+  /// over the run (J).
+  double thrust_energy_j = 0.0;
+  bool stopped_early = false;  ///< RunOptions::should_stop ended the run
 };
 
 struct RunOptions {

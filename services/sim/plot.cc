@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -90,7 +91,7 @@ struct TimeFigure {
 };
 
 // Figures 2-4: one row per quantity; each row has a transient and an after-settling panel.
-std::vector<TimeFigure> TimeFigures() {
+std::vector<TimeFigure> time_figures() {
   return {
       // Figure 2 (as Fig. 5.1 rows 1-2): synchronization errors x - x_r and x_dot - x_dot_r.
       {"errors",
@@ -132,7 +133,7 @@ std::vector<TimeFigure> TimeFigures() {
 // A gnuplot single-quoted string literal holding `s`. Inside single quotes gnuplot interprets
 // nothing (no backslash escapes, no `backquote` shell substitution, no @macro expansion) except
 // '' for one quote. Control characters (which a single-quoted string cannot hold) become spaces.
-std::string GpString(std::string_view s) {
+std::string gp_string(std::string_view s) {
   std::string out = "'";
   for (const char c : s) {
     if (c == '\'') {
@@ -149,7 +150,7 @@ std::string GpString(std::string_view s) {
 
 // A gnuplot floating-point literal (round-trip exact, locale independent; never an integer,
 // since gnuplot does integer arithmetic on integer literals).
-std::string GpNumber(double v) {
+std::string gp_number(double v) {
   std::array<char, 64> buf{};
   const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
   std::string s(buf.data(), res.ptr);
@@ -158,7 +159,7 @@ std::string GpNumber(double v) {
 }
 
 // The CSV columns the script uses, each once.
-std::vector<std::string> RequiredColumns(const std::vector<TimeFigure>& figures) {
+std::vector<std::string> required_columns(const std::vector<TimeFigure>& figures) {
   std::vector<std::string> need = {"t_s", "position_error_m"};
   const auto add = [&need](std::string name) {
     if (std::find(need.begin(), need.end(), name) == need.end()) need.push_back(std::move(name));
@@ -177,7 +178,7 @@ std::vector<std::string> RequiredColumns(const std::vector<TimeFigure>& figures)
 
 // Checks that the CSV header names every column the figures use, for a clear message before
 // gnuplot runs (the script checks it again, for when it is rerun on another file).
-void CheckCsvHeader(const fs::path& csv, const std::vector<std::string>& need) {
+void check_csv_header(const fs::path& csv, const std::vector<std::string>& need) {
   std::ifstream in(csv);
   std::string header;
   if (!std::getline(in, header)) {
@@ -209,7 +210,7 @@ void CheckCsvHeader(const fs::path& csv, const std::vector<std::string>& need) {
 }
 
 // Opens the `do for` loop over the output formats and selects terminal and output file.
-void BeginFigure(std::ostream& os, std::string_view name, int height_px) {
+void begin_figure(std::ostream& os, std::string_view name, int height_px) {
   os << "do for [fmt in \"";
   for (const std::string_view f : kFormats) os << (f == kFormats.front() ? "" : " ") << f;
   os << "\"] {\n"
@@ -227,12 +228,12 @@ void BeginFigure(std::ostream& os, std::string_view name, int height_px) {
      << "  set grid back lt " << kLtGrid << "\n";
 }
 
-void EndFigure(std::ostream& os) { os << "  unset output\n}\n\n"; }
+void end_figure(std::ostream& os) { os << "  unset output\n}\n\n"; }
 
 // Figure 1: tracks on the chart of the sea, x-axis east, y-axis north, equal scaling.
-void EmitXyFigure(std::ostream& os) {
+void emit_xy_figure(std::ostream& os) {
   os << "# ---- Figure 1: tracks of leader, reference vehicle and follower (north up) ----\n";
-  BeginFigure(os, "xy", 800);
+  begin_figure(os, "xy", 800);
   os << "  set title fig_title.' — tracks' noenhanced font \",13\"\n"
      << "  set size ratio -1  # equal scaling: 1 m east is 1 m north\n"
      << "  set xrange [e_mid - 0.5 * span_e : e_mid + 0.5 * span_e]\n"
@@ -258,14 +259,14 @@ void EmitXyFigure(std::ostream& os) {
     }
   }
   os << "\n";
-  EndFigure(os);
+  end_figure(os);
 }
 
 // Figures 2-4: one row per quantity, transient left, after settling right.
-void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
+void emit_time_figure(std::ostream& os, const TimeFigure& fig, int number) {
   os << "# ---- Figure " << number << ": " << fig.subject
      << " (left: transient, right: after settling) ----\n";
-  BeginFigure(os, fig.name, fig.height_px);
+  begin_figure(os, fig.name, fig.height_px);
   // Each panel's x range is its window; gnuplot autoscales y to the points inside the x range
   // only. Same left/right margins in every panel so that the columns line up; the legend only in
   // the transient panels (top right, where the transient has decayed); the steady panels share it.
@@ -306,23 +307,57 @@ void EmitTimeFigure(std::ostream& os, const TimeFigure& fig, int number) {
     }
   }
   os << "  unset multiplot\n";
-  EndFigure(os);
+  end_figure(os);
 }
 
-std::string Script(const fs::path& csv, const fs::path& out_dir, const std::string& title,
-                   double steady_from_s, const std::vector<TimeFigure>& figures,
-                   const std::vector<std::string>& columns) {
+// Sets the gnuplot string `columns` to the space-separated names of `columns`.
+void emit_column_list(std::ostream& os, const std::vector<std::string>& columns) {
+  os << "columns = \"\"\n";
+  std::string line;
+  for (const std::string& c : columns) {
+    if (line.size() + c.size() > 70) {
+      os << "columns = columns.\"" << line << "\"\n";
+      line.clear();
+    }
+    line += c + " ";
+  }
+  os << "columns = columns.\"" << line << "\"\n";
+}
+
+// Looks every name of `columns` up in the header of the CSV file held by the gnuplot variable
+// `csv_var` and sets <prefix><name> to its column number; exits with status 2 naming the
+// column if one is missing (`script_name` prefixes the message).
+void emit_column_lookup(std::ostream& os, std::string_view csv_var, std::string_view prefix,
+                        std::string_view script_name) {
+  os << "stats " << csv_var << " every ::0::0 using (0) nooutput\n"
+     << "n_columns = STATS_columns\n"
+     << "column_number(name) = sum [i=1:n_columns] (columnhead(i) eq name ? i : 0)\n"
+     << "do for [name in columns] {\n"
+     << "  stats " << csv_var << " every ::0::0 using (column_number(name)) name \"C\" nooutput\n"
+     << "  if (C_max < 1) {\n"
+     << "    print sprintf(\"" << script_name << ": %s has no column %s\", " << csv_var
+     << ", name)\n"
+     << "    exit status 2\n"
+     << "  }\n"
+     << "  eval sprintf(\"" << prefix << "%s = %d\", name, C_max)\n"
+     << "}\n";
+}
+
+std::string single_run_script(const fs::path& csv, const fs::path& out_dir,
+                              const std::string& title, double steady_from_s,
+                              const std::vector<TimeFigure>& figures,
+                              const std::vector<std::string>& columns) {
   std::ostringstream os;
   os << "# Thesis-style figures of an Alongside closed-loop run, written by alongside-sim\n"
      << "# (services/sim/plot.cc). Rerun or edit freely; the settings below can be overridden:\n"
      << "#   gnuplot plots.gp\n"
      << "#   gnuplot -e \"csv='other.csv'; outdir='.'; t_steady=200\" plots.gp\n"
      << "# Frame NED: n north, e east, psi heading; x = [n, e, psi], x_r the reference vehicle.\n\n"
-     << "if (!exists(\"csv\")) csv = " << GpString(csv.string()) << "\n"
-     << "if (!exists(\"outdir\")) outdir = " << GpString(out_dir.string()) << "\n"
-     << "if (!exists(\"fig_title\")) fig_title = " << GpString(title) << "\n"
+     << "if (!exists(\"csv\")) csv = " << gp_string(csv.string()) << "\n"
+     << "if (!exists(\"outdir\")) outdir = " << gp_string(out_dir.string()) << "\n"
+     << "if (!exists(\"fig_title\")) fig_title = " << gp_string(title) << "\n"
      << "# Start of the steady-state (\"after settling\") window, s.\n"
-     << "if (!exists(\"t_steady\")) t_steady = " << GpNumber(steady_from_s) << "\n\n"
+     << "if (!exists(\"t_steady\")) t_steady = " << gp_number(steady_from_s) << "\n\n"
      << "set encoding utf8\n"
      << "# Okabe-Ito colours; `set linetype` survives the `reset` of each figure.\n"
      << "set linetype " << kLtNorth << " lc rgb \"#0072B2\" lw 1.5 dt solid  # n, surge X\n"
@@ -336,28 +371,11 @@ std::string Script(const fs::path& csv, const fs::path& out_dir, const std::stri
      << "set key autotitle columnhead\n\n"
      << "# Columns are found by name in the header line, so the column order of the CSV does not\n"
      << "# matter: c_<name> is the number of column <name>. (Numbers, not column(\"<name>\") in\n"
-     << "# every `using`, which makes gnuplot look the name up on every row, three times slower.)\n"
-     << "columns = \"\"\n";
-  std::string line;
-  for (const std::string& c : columns) {
-    if (line.size() + c.size() > 70) {
-      os << "columns = columns.\"" << line << "\"\n";
-      line.clear();
-    }
-    line += c + " ";
-  }
-  os << "columns = columns.\"" << line << "\"\n"
-     << "stats csv every ::0::0 using (0) nooutput\n"
-     << "n_columns = STATS_columns\n"
-     << "column_number(name) = sum [i=1:n_columns] (columnhead(i) eq name ? i : 0)\n"
-     << "do for [name in columns] {\n"
-     << "  stats csv every ::0::0 using (column_number(name)) name \"C\" nooutput\n"
-     << "  if (C_max < 1) {\n"
-     << "    print sprintf(\"plots.gp: %s has no column %s\", csv, name)\n"
-     << "    exit status 2\n"
-     << "  }\n"
-     << "  eval sprintf(\"c_%s = %d\", name, C_max)\n"
-     << "}\n\n"
+     << "# every `using`, which makes gnuplot look the name up on every row, three times "
+        "slower.)\n";
+  emit_column_list(os, columns);
+  emit_column_lookup(os, "csv", "c_", "plots.gp");
+  os << "\n"
      << "# Time span; windows: transient [t0, t_steady], after settling [t_steady, t_max].\n"
      << "# Only rows with a finite position error count (CsvWriter writes nan and inf; stats "
         "drops\n"
@@ -395,15 +413,15 @@ std::string Script(const fs::path& csv, const fs::path& out_dir, const std::stri
      << "if (span_e < xy_aspect * span_n) { span_e = xy_aspect * span_n }\n"
      << "if (span_n < span_e / xy_aspect) { span_n = span_e / xy_aspect }\n"
      << "e_mid = 0.5 * (e_lo + e_hi); n_mid = 0.5 * (n_lo + n_hi)\n\n";
-  EmitXyFigure(os);
+  emit_xy_figure(os);
   int number = 2;
-  for (const TimeFigure& fig : figures) EmitTimeFigure(os, fig, number++);
+  for (const TimeFigure& fig : figures) emit_time_figure(os, fig, number++);
   return os.str();
 }
 
 // Runs `gnuplot -d <script>` (-d: default settings, no ~/.gnuplot) and waits for it; stdout and
 // stderr are inherited.
-void RunGnuplot(const fs::path& script) {
+void run_gnuplot(const fs::path& script) {
   std::vector<std::string> args = {"gnuplot", "-d", script.string()};
   const std::string command = "gnuplot -d " + script.string();
   std::vector<char*> argv;
@@ -438,6 +456,323 @@ void RunGnuplot(const fs::path& script) {
                            std::to_string(status) + ")");
 }
 
+// Writes `text` as <out_dir>/<script_name>, runs it and checks that it wrote
+// <out_dir>/<stem>.<format> for every stem and format. @return those files.
+std::vector<std::string> write_and_run_script(const std::string& out_dir,
+                                              const std::string& script_name,
+                                              const std::string& text,
+                                              const std::vector<std::string>& stems,
+                                              std::string_view caller) {
+  std::vector<std::string> outputs;
+  for (const std::string& stem : stems) {
+    for (const std::string_view ext : kFormats) {
+      const fs::path file = fs::path(out_dir) / (stem + "." + std::string(ext));
+      std::error_code ignored;
+      fs::remove(file, ignored);  // so that a stale file cannot pass for a new one
+      outputs.push_back(file.string());
+    }
+  }
+
+  const fs::path script = fs::absolute(out_dir) / script_name;
+  {
+    std::ofstream out(script);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error(std::string(caller) + ": cannot write " + script.string());
+  }
+
+  run_gnuplot(script);
+
+  for (const std::string& file : outputs) {
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec) || fs::file_size(file, ec) == 0 || ec) {
+      throw std::runtime_error("`gnuplot -d " + script.string() + "` exited with status 0 but " +
+                               file + " is missing or empty");
+    }
+  }
+  return outputs;
+}
+
+// ---- Overlaid figures of several runs (render_overlay_plots) ----
+//
+// Gnuplot variables: csv<k> and label<k> are the CSV file and legend entry of run k (1-based),
+// c<k>_<name> the number of column <name> in csv<k>, stride<k> its thinning, T<k>_* its stats.
+
+// Line types of the overlay script: one per run from kLtRun + 1, then leader and reference.
+constexpr int kLtRun = 10;
+constexpr int kLtOverlayLeader = 4;
+constexpr int kLtOverlayReference = 5;
+// Okabe-Ito colours for the runs, without black (the leader) and yellow (unreadable on white);
+// runs past the sixth repeat them dashed.
+constexpr std::array<std::string_view, 6> kRunColours = {"#0072B2", "#D55E00", "#009E73",
+                                                         "#CC79A7", "#E69F00", "#56B4E9"};
+
+// One row of an overlaid time figure: the same column of every run.
+struct OverlayRow {
+  std::string_view ylabel;  // enhanced text, with units; "\\n" is a line break for gnuplot
+  std::string_view column;
+  bool abs_value = false;  // plot |column|
+  bool log_y = false;
+};
+
+struct OverlayTimeFigure {
+  std::string_view subject;  // appended to the title
+  int height_px;
+  std::vector<OverlayRow> rows;
+};
+
+const OverlayRow kPositionErrorRow = {"position error\\n|p − p_r| (m)", "position_error_m", false,
+                                      true};
+const OverlayRow kHeadingErrorRow = {"heading error\\n|ψ − ψ_r| (rad)", "heading_error_rad", true,
+                                     true};
+const OverlayRow kVelocityErrorRow = {"velocity error\\n|ṗ − ṗ_r| (m/s)", "velocity_error_m_s",
+                                      false, true};
+const OverlayRow kThrustXRow = {"surge force X (N)", "tau_x_n", false, false};
+const OverlayRow kThrustYRow = {"sway force Y (N)", "tau_y_n", false, false};
+const OverlayRow kThrustNRow = {"yaw moment N (N m)", "tau_n_nm", false, false};
+
+OverlayTimeFigure overlay_time_figure(OverlayFigure f) {
+  switch (f) {
+    case OverlayFigure::kErrors:
+      return {"synchronization errors (log scale)",
+              800,
+              {kPositionErrorRow, kHeadingErrorRow, kVelocityErrorRow}};
+    case OverlayFigure::kThrust:
+      return {"applied thrust (body frame)", 800, {kThrustXRow, kThrustYRow, kThrustNRow}};
+    case OverlayFigure::kErrorAndThrust:
+      return {"position error (log scale) and applied thrust",
+              1000,
+              {kPositionErrorRow, kThrustXRow, kThrustYRow, kThrustNRow}};
+    case OverlayFigure::kTracks:
+      break;
+  }
+  return {"", 0, {}};
+}
+
+// The tracks of the xy overlay: (run, column prefix); the leader and reference of run 1.
+std::vector<std::pair<size_t, std::string_view>> overlay_tracks(size_t n_runs) {
+  std::vector<std::pair<size_t, std::string_view>> tracks = {{1, "leader"}};
+  for (size_t k = 1; k <= n_runs; ++k) tracks.emplace_back(k, "follower");
+  tracks.emplace_back(1, "ref");
+  return tracks;
+}
+
+std::vector<std::string> overlay_columns(const std::vector<OverlayOutput>& figures) {
+  std::vector<std::string> need = {"t_s", "position_error_m"};
+  const auto add = [&need](std::string name) {
+    if (std::find(need.begin(), need.end(), name) == need.end()) need.push_back(std::move(name));
+  };
+  for (const OverlayOutput& f : figures) {
+    if (f.figure == OverlayFigure::kTracks) {
+      for (const std::string_view prefix : {"leader", "follower", "ref"}) {
+        add(std::string(prefix) + "_n_m");
+        add(std::string(prefix) + "_e_m");
+      }
+    } else {
+      for (const OverlayRow& row : overlay_time_figure(f.figure).rows) {
+        add(std::string(row.column));
+      }
+    }
+  }
+  return need;
+}
+
+// The line of run k (1-based) and its legend entry, for a `plot` element.
+std::string run_style(size_t k) {
+  return "with lines lt " + std::to_string(kLtRun + k) + " title label" + std::to_string(k) +
+         " noenhanced";
+}
+
+void emit_overlay_xy_figure(std::ostream& os, std::string_view stem, size_t n_runs) {
+  os << "# ---- " << stem << ": tracks, the follower of every run (north up) ----\n";
+  begin_figure(os, stem, 800);
+  os << "  set title fig_title.' — tracks' noenhanced font \",13\"\n"
+     << "  set size ratio -1  # equal scaling: 1 m east is 1 m north\n"
+     << "  set xrange [e_mid - 0.5 * span_e : e_mid + 0.5 * span_e]\n"
+     << "  set yrange [n_mid - 0.5 * span_n : n_mid + 0.5 * span_n]\n"
+     << "  set xlabel \"east (m)\"\n"
+     << "  set ylabel \"north (m)\"\n"
+     << "  set key outside right top vertical reverse Left box opaque font \",10\"\n"
+     << "  plot \\\n";
+  bool first = true;
+  for (const auto& [k, prefix] : overlay_tracks(n_runs)) {
+    os << (first ? "    " : ", \\\n    ") << "csv" << k << " using c" << k << "_" << prefix
+       << "_e_m:c" << k << "_" << prefix << "_n_m every stride" << k << " ";
+    if (prefix == "leader") {
+      os << "with lines lt " << kLtOverlayLeader << " title 'leader of '.id1 noenhanced";
+    } else if (prefix == "ref") {
+      os << "with lines lt " << kLtOverlayReference
+         << " title 'reference vehicle of '.id1 noenhanced";
+    } else {
+      os << run_style(k);
+    }
+    first = false;
+  }
+  // Start (filled) and end (open circle) of every track.
+  for (const bool start : {true, false}) {
+    for (const auto& [k, prefix] : overlay_tracks(n_runs)) {
+      const int lt = prefix == "leader" ? kLtOverlayLeader
+                     : prefix == "ref"  ? kLtOverlayReference
+                                        : kLtRun + static_cast<int>(k);
+      os << ", \\\n    csv" << k << " using c" << k << "_" << prefix << "_e_m:c" << k << "_"
+         << prefix << "_n_m every "
+         << (start ? "::0::0" : "::i_last" + std::to_string(k) + "::i_last" + std::to_string(k))
+         << " with points lt " << lt << (start ? " pt 7 ps 1.5 " : " pt 6 ps 1.8 lw 2 ")
+         << (prefix != "leader" ? "notitle"
+             : start            ? "title \"start\""
+                                : "title \"end\"");
+    }
+  }
+  os << "\n";
+  end_figure(os);
+}
+
+void emit_overlay_time_figure(std::ostream& os, std::string_view stem, const OverlayTimeFigure& fig,
+                              size_t n_runs) {
+  os << "# ---- " << stem << ": " << fig.subject
+     << " of every run (left: transient, right: after settling) ----\n";
+  begin_figure(os, stem, fig.height_px);
+  // As the single-run figures: each panel autoscales y to the points of its own window. One
+  // legend, in the top transient panel (its upper right, where the transient has decayed).
+  os << "  set lmargin 13\n"
+     << "  set rmargin 3\n"
+     << "  set key top right vertical reverse Left opaque box samplen 2.5 width 1 font \",9\"\n"
+     << "  set offsets 0, 0, graph 0.08, graph 0.08\n"
+     << "  set multiplot layout " << fig.rows.size() << ",2 title fig_title.' — " << fig.subject
+     << "' noenhanced font \",13\"\n";
+  for (size_t r = 0; r < fig.rows.size(); ++r) {
+    const OverlayRow& row = fig.rows[r];
+    const bool top = r == 0, bottom = r + 1 == fig.rows.size();
+    os << "  set ylabel \"" << row.ylabel << "\"\n"
+       << (bottom ? "  set xlabel \"t (s)\"\n" : "  unset xlabel\n")
+       << (row.log_y ? "  set logscale y\n  set format y \"10^{%L}\"\n"
+                     : "  unset logscale y\n  set format y \"%g\"\n");
+    for (int w = 0; w < 2; ++w) {
+      const std::string lo = w == 0 ? "t0" : "t_steady", hi = w == 0 ? "t_steady" : "t_max";
+      os << (top && w == 0 ? "  set key\n" : "  unset key\n");
+      if (top) {
+        os << (w == 0 ? "  set title sprintf(\"transient, %g s ≤ t ≤ %g s\", t0, t_steady)\n"
+                      : "  set title sprintf(\"after settling, t ≥ %g s\", t_steady)\n");
+      } else {
+        os << "  unset title\n";
+      }
+      os << "  set xrange [" << lo << ":" << hi << "]\n"
+         << "  plot";
+      for (size_t k = 1; k <= n_runs; ++k) {
+        os << (k == 1 ? " " : ", \\\n       ") << "csv" << k << " using c" << k << "_t_s:";
+        if (row.abs_value) {
+          os << "(abs(column(c" << k << "_" << row.column << ")))";
+        } else {
+          os << "c" << k << "_" << row.column;
+        }
+        os << " every stride" << k << " " << run_style(k);
+      }
+      os << "\n";
+    }
+  }
+  os << "  unset multiplot\n";
+  end_figure(os);
+}
+
+std::string overlay_script(const OverlayPlotRequest& request, const std::vector<fs::path>& csvs,
+                           const fs::path& out_dir, const std::vector<std::string>& columns) {
+  const size_t n = csvs.size();
+  const std::string& name = request.script_name;
+  std::ostringstream os;
+  os << "# Overlaid figures of " << n << " Alongside closed-loop runs, written by alongside-sim\n"
+     << "# (services/sim/plot.cc). Rerun or edit freely; the settings below can be overridden:\n"
+     << "#   gnuplot " << name << "\n"
+     << "#   gnuplot -e \"csv1='a.csv'; label1='a'; outdir='.'; t_steady=200\" " << name << "\n"
+     << "# Run k: csv<k>, label<k>; c<k>_<name> is the number of column <name> in csv<k>.\n\n"
+     << "if (!exists(\"outdir\")) outdir = " << gp_string(out_dir.string()) << "\n"
+     << "if (!exists(\"fig_title\")) fig_title = " << gp_string(request.title) << "\n"
+     << "# Start of the steady-state (\"after settling\") window, s.\n"
+     << "if (!exists(\"t_steady\")) t_steady = " << gp_number(request.steady_from_s) << "\n";
+  for (size_t k = 1; k <= n; ++k) {
+    os << "if (!exists(\"csv" << k << "\")) csv" << k << " = " << gp_string(csvs[k - 1].string())
+       << "\n"
+       << "if (!exists(\"label" << k << "\")) label" << k << " = "
+       << gp_string(request.runs[k - 1].label) << "\n";
+    if (k == 1) {
+      const OverlayRun& r = request.runs.front();
+      os << "if (!exists(\"id1\")) id1 = " << gp_string(r.id.empty() ? r.label : r.id) << "\n";
+    }
+  }
+  os << "\nset encoding utf8\n"
+     << "# Okabe-Ito colours, one per run; `set linetype` survives the `reset` of each figure.\n"
+     << "set linetype " << kLtOverlayLeader << " lc rgb \"#000000\" lw 1.5 dt solid  # leader\n"
+     << "set linetype " << kLtOverlayReference
+     << " lc rgb \"#808080\" lw 1.5 dt (8,4)  # reference vehicle\n"
+     << "set linetype " << kLtGrid << " lc rgb \"#e0e0e0\" lw 1 dt solid  # grid\n";
+  for (size_t k = 1; k <= n; ++k) {
+    os << "set linetype " << kLtRun + k << " lc rgb \"" << kRunColours[(k - 1) % kRunColours.size()]
+       << "\" lw 1.5 dt " << (k <= kRunColours.size() ? "solid" : "(6,3)") << "  # run " << k
+       << "\n";
+  }
+  os << "\nset datafile separator \",\"\n"
+     << "set key autotitle columnhead\n\n"
+     << "# Columns are found by name in each header line (the column order does not matter).\n";
+  emit_column_list(os, columns);
+  for (size_t k = 1; k <= n; ++k) {
+    const std::string kk = std::to_string(k);
+    emit_column_lookup(os, "csv" + kk, "c" + kk + "_", name);
+  }
+  os << "\n# Time span of each run, counting only rows with a finite position error (a diverged\n"
+     << "# run is plotted up to its last finite row); thinning to about 6000 points per curve.\n"
+     << "t0 = 0.0\n"
+     << "t_max = -1e300\n";
+  for (size_t k = 1; k <= n; ++k) {
+    const std::string kk = std::to_string(k);
+    os << "stats [*:*] [-1e300:1e300] csv" << kk << " using c" << kk << "_t_s:c" << kk
+       << "_position_error_m name \"T" << kk << "\" nooutput\n"
+       << "if (T" << kk << "_invalid + T" << kk << "_outofrange > 0) {\n"
+       << "  print sprintf(\"" << name << ": %s: %d rows with a non-finite position error; \".\\\n"
+       << "                \"plotting up to t = %g s\", csv" << kk << ", T" << kk << "_invalid + T"
+       << kk << "_outofrange, T" << kk << "_max_x)\n"
+       << "}\n"
+       << "stride" << kk << " = T" << kk << "_records > 6000 ? int(T" << kk
+       << "_records / 6000) : 1\n"
+       << "i_last" << kk << " = T" << kk << "_records - 1\n"
+       << "t0 = T" << kk << "_min_x < t0 ? T" << kk << "_min_x : t0\n"
+       << "t_max = T" << kk << "_max_x > t_max ? T" << kk << "_max_x : t_max\n";
+  }
+  os << "t_max = t_max > t0 ? t_max : t0 + 1.0\n"
+     << "if (t_steady <= t0 || t_steady >= t_max) {\n"
+     << "  print sprintf(\"" << name
+     << ": t_steady = %g s is outside the runs (%g s to %g s); \".\\\n"
+     << "                \"using the middle\", t_steady, t0, t_max)\n"
+     << "  t_steady = t0 + 0.5 * (t_max - t0)\n"
+     << "}\n\n";
+  const bool tracks =
+      std::any_of(request.figures.begin(), request.figures.end(),
+                  [](const OverlayOutput& f) { return f.figure == OverlayFigure::kTracks; });
+  if (tracks) {
+    os << "# Extent of the tracks, widened to the shape of the plot area (width / height =\n"
+       << "# xy_aspect), as in plots.gp of a single run.\n"
+       << "xy_aspect = 1.2\n"
+       << "e_lo = 1e300; e_hi = -1e300; n_lo = 1e300; n_hi = -1e300\n";
+    for (const auto& [k, prefix] : overlay_tracks(n)) {
+      os << "stats [-1e300:1e300] [-1e300:1e300] csv" << k << " using c" << k << "_" << prefix
+         << "_e_m:c" << k << "_" << prefix << "_n_m name \"P\" nooutput\n"
+         << "e_lo = P_min_x < e_lo ? P_min_x : e_lo; e_hi = P_max_x > e_hi ? P_max_x : e_hi\n"
+         << "n_lo = P_min_y < n_lo ? P_min_y : n_lo; n_hi = P_max_y > n_hi ? P_max_y : n_hi\n";
+    }
+    os << "span_e = 1.08 * (e_hi - e_lo); span_n = 1.08 * (n_hi - n_lo)\n"
+       << "if (span_e < 1.0 && span_n < 1.0) { span_e = 1.0 }  # a stationary run: 1 m at least\n"
+       << "if (span_e < xy_aspect * span_n) { span_e = xy_aspect * span_n }\n"
+       << "if (span_n < span_e / xy_aspect) { span_n = span_e / xy_aspect }\n"
+       << "e_mid = 0.5 * (e_lo + e_hi); n_mid = 0.5 * (n_lo + n_hi)\n\n";
+  }
+  for (const OverlayOutput& f : request.figures) {
+    if (f.figure == OverlayFigure::kTracks) {
+      emit_overlay_xy_figure(os, f.stem, n);
+    } else {
+      emit_overlay_time_figure(os, f.stem, overlay_time_figure(f.figure), n);
+    }
+  }
+  return os.str();
+}
+
 }  // namespace
 
 std::vector<std::string> render_plots(const std::string& csv_path, const std::string& out_dir,
@@ -449,42 +784,55 @@ std::vector<std::string> render_plots(const std::string& csv_path, const std::st
   if (!fs::is_regular_file(csv)) {
     throw std::runtime_error("render_plots: no CSV file " + csv.string());
   }
-  const std::vector<TimeFigure> figures = TimeFigures();
-  const std::vector<std::string> columns = RequiredColumns(figures);
-  CheckCsvHeader(csv, columns);
+  const std::vector<TimeFigure> figures = time_figures();
+  const std::vector<std::string> columns = required_columns(figures);
+  check_csv_header(csv, columns);
   fs::create_directories(out_dir);
   const fs::path dir = fs::absolute(out_dir);
 
-  std::vector<std::string> outputs;
-  std::vector<std::string_view> stems = {"xy"};
-  for (const TimeFigure& fig : figures) stems.push_back(fig.name);
-  for (const std::string_view stem : stems) {
-    for (const std::string_view ext : kFormats) {
-      const fs::path file = fs::path(out_dir) / (std::string(stem) + "." + std::string(ext));
-      std::error_code ignored;
-      fs::remove(file, ignored);  // so that a stale file cannot pass for a new one
-      outputs.push_back(file.string());
+  std::vector<std::string> stems = {"xy"};
+  for (const TimeFigure& fig : figures) stems.emplace_back(fig.name);
+  return write_and_run_script(out_dir, "plots.gp",
+                              single_run_script(csv, dir, title, steady_from_s, figures, columns),
+                              stems, "render_plots");
+}
+
+std::vector<std::string> render_overlay_plots(const OverlayPlotRequest& request) {
+  if (request.runs.empty()) throw std::runtime_error("render_overlay_plots: no runs");
+  if (request.figures.empty()) throw std::runtime_error("render_overlay_plots: no figures");
+  if (!std::isfinite(request.steady_from_s)) {
+    throw std::runtime_error("render_overlay_plots: steady_from_s is not finite");
+  }
+  if (request.script_name.empty() || request.script_name.find('/') != std::string::npos) {
+    throw std::runtime_error("render_overlay_plots: script_name must be a plain file name");
+  }
+  const std::vector<std::string> columns = overlay_columns(request.figures);
+  std::vector<fs::path> csvs;
+  for (const OverlayRun& run : request.runs) {
+    const fs::path csv = fs::absolute(run.csv_path);
+    if (!fs::is_regular_file(csv)) {
+      throw std::runtime_error("render_overlay_plots: no CSV file " + csv.string());
     }
+    check_csv_header(csv, columns);
+    csvs.push_back(csv);
   }
+  fs::create_directories(request.out_dir);
+  const fs::path dir = fs::absolute(request.out_dir);
 
-  const fs::path script = dir / "plots.gp";
-  {
-    std::ofstream out(script);
-    out << Script(csv, dir, title, steady_from_s, figures, columns);
-    out.close();
-    if (!out) throw std::runtime_error("render_plots: cannot write " + script.string());
-  }
-
-  RunGnuplot(script);
-
-  for (const std::string& file : outputs) {
-    std::error_code ec;
-    if (!fs::is_regular_file(file, ec) || fs::file_size(file, ec) == 0 || ec) {
-      throw std::runtime_error("`gnuplot -d " + script.string() + "` exited with status 0 but " +
-                               file + " is missing or empty");
+  std::vector<std::string> stems;
+  for (const OverlayOutput& f : request.figures) {
+    const bool plain = !f.stem.empty() && std::all_of(f.stem.begin(), f.stem.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+    });
+    if (!plain) {
+      throw std::runtime_error("render_overlay_plots: file stem '" + f.stem +
+                               "' is not made of letters, digits, '_', '-' and '.'");
     }
+    stems.push_back(f.stem);
   }
-  return outputs;
+  return write_and_run_script(request.out_dir, request.script_name,
+                              overlay_script(request, csvs, dir, columns), stems,
+                              "render_overlay_plots");
 }
 
 }  // namespace alongside::sim

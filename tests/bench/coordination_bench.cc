@@ -8,7 +8,9 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/control/coordination_law.h"
+#include "common/control/virtual_vehicle.h"
 #include "common/model/plant.h"
+#include "common/model/two_link_arm.h"
 #include "common/sim/scenario_setup.h"
 #include "common/sim/simulation.h"
 
@@ -48,6 +50,46 @@ void BM_ObserverControllerOutputFeedbackStep(benchmark::State& state) {
   run_steps(state, *law, false);
 }
 BENCHMARK(BM_ObserverControllerOutputFeedbackStep);
+
+void BM_VirtualVehicleStateFeedbackStep(benchmark::State& state) {
+  const auto law = builtin_law("t5.2");
+  run_steps(state, *law, true);
+}
+BENCHMARK(BM_VirtualVehicleStateFeedbackStep);
+
+void BM_VirtualVehicleOutputFeedbackStep(benchmark::State& state) {
+  const auto law = builtin_law("t4.2");
+  run_steps(state, *law, false);
+}
+BENCHMARK(BM_VirtualVehicleOutputFeedbackStep);
+
+void BM_VirtualVehicleDynamicSyncStep(benchmark::State& state) {
+  const auto law = builtin_law("t4.4");
+  run_steps(state, *law, true);
+}
+BENCHMARK(BM_VirtualVehicleDynamicSyncStep);
+
+void BM_VirtualManipulatorStep(benchmark::State& state) {
+  // The 2-DOF virtual manipulator on the operational-space arm model (t4.4m's gains).
+  auto arm = std::make_shared<const model::TwoLinkArmModel>(model::thesis_follower_arm());
+  control::VirtualVehicleGains<2> g;
+  g.kp *= 2000.0;
+  g.kd *= 2500.0;
+  g.l1 *= 3.0;
+  g.l2 *= 2.0;
+  g.lambda *= 0.5;
+  control::VirtualVehicleCore<2> law(arm, g, control::VirtualVehicleFeedback::kState, true,
+                                     Eigen::Vector2d(0.9, 0.0));
+  double t = 0.0;
+  for (auto _ : state) {
+    const Eigen::Vector2d x_r(0.4 + 0.1 * std::sin(0.2 * t), 0.3);
+    benchmark::DoNotOptimize(
+        law.step(x_r, Eigen::Vector2d(0.41, 0.31), Eigen::Vector2d(0.01, 0.0), 0.005));
+    t += 0.005;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_VirtualManipulatorStep);
 
 void BM_PlantRk4Step(benchmark::State& state) {
   const model::VesselModel ship(model::cybership_ii());

@@ -96,7 +96,9 @@ Scenario ParseUnvalidated(const std::string& text) {
 // Builtin scenarios.
 
 TEST(BuiltinScenarioTest, IdsAreTheThesisTables) {
-  EXPECT_EQ(builtin_scenario_ids(), (std::vector<std::string>{"t3.1", "t3.2", "t3.3", "t5.1"}));
+  EXPECT_EQ(builtin_scenario_ids(),
+            (std::vector<std::string>{"t3.1", "t3.2", "t3.3", "t4.1", "t4.2", "t4.4", "t4.4m",
+                                      "t5.1", "t5.2"}));
 }
 
 class EveryBuiltinTest : public testing::TestWithParam<std::string> {};
@@ -104,19 +106,25 @@ class EveryBuiltinTest : public testing::TestWithParam<std::string> {};
 TEST_P(EveryBuiltinTest, LoadsAndValidates) {
   const Scenario s = load_builtin_scenario(GetParam());
   EXPECT_EQ(s.id(), GetParam());
-  EXPECT_EQ(s.control_rate_hz(), 100);
-  EXPECT_EQ(s.plant_rate_hz(), 200);
   EXPECT_EQ(s.seed(), 1u);
-  EXPECT_EQ(s.leader().model(), CYBERSHIP_III);
-  EXPECT_EQ(s.follower().model(), CYBERSHIP_II);
-  EXPECT_EQ(s.coordination().scheme(), OBSERVER_CONTROLLER);
-  EXPECT_FALSE(s.follower().thrust_limits().enabled());
-  EXPECT_EQ(gain_matrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
-  EXPECT_EQ(gain_matrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
-  EXPECT_TRUE(s.coordination().estimator().has_initial_pose());
-  EXPECT_EQ(s.coordination().estimator().initial_velocity_n().x(), 0);
-  // The text is what --example prints; it documents its sources.
-  EXPECT_TRUE(Contains(builtin_scenario_text(GetParam()), "Table"));
+  if (s.has_manipulator()) {
+    EXPECT_EQ(s.coordination().scheme(), VIRTUAL_VEHICLE);
+    EXPECT_EQ(s.manipulator().leader_arm(), THESIS_LEADER_ARM);
+    EXPECT_EQ(s.manipulator().follower_arm(), THESIS_FOLLOWER_ARM);
+    EXPECT_TRUE(Contains(builtin_scenario_text(GetParam()), "Sec. 4.4.4"));
+  } else {
+    EXPECT_EQ(s.control_rate_hz(), 100);
+    EXPECT_EQ(s.plant_rate_hz(), 200);
+    EXPECT_EQ(s.leader().model(), CYBERSHIP_III);
+    EXPECT_EQ(s.follower().model(), CYBERSHIP_II);
+    EXPECT_FALSE(s.follower().thrust_limits().enabled());
+    EXPECT_EQ(gain_matrix(s.leader().autopilot().kp()), 0.25 * Eigen::Matrix3d::Identity());
+    EXPECT_EQ(gain_matrix(s.leader().autopilot().kd()), Eigen::Matrix3d::Identity());
+    EXPECT_TRUE(s.coordination().estimator().has_initial_pose());
+    EXPECT_EQ(s.coordination().estimator().initial_velocity_n().x(), 0);
+    // The text is what --print-scenario prints; it documents its sources.
+    EXPECT_TRUE(Contains(builtin_scenario_text(GetParam()), "Table"));
+  }
   // Loading through load_scenario and from a file gives the same scenario.
   const std::string path = WriteFile(GetParam() + ".pbtxt", builtin_scenario_text(GetParam()));
   EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(s, load_scenario(path)));
@@ -191,7 +199,7 @@ TEST(BuiltinScenarioTest, IdsAreCaseInsensitive) {
 TEST(BuiltinScenarioTest, UnknownIdListsTheBuiltins) {
   const ConfigError e = ExpectError([] { load_builtin_scenario("t9.9"); });
   EXPECT_TRUE(Contains(e.what(), "t9.9"));
-  EXPECT_TRUE(Contains(e.what(), "t3.1, t3.2, t3.3, t5.1"));
+  EXPECT_TRUE(Contains(e.what(), "t3.1, t3.2, t3.3, t4.1, t4.2, t4.4, t4.4m, t5.1, t5.2"));
   EXPECT_THROW(builtin_scenario_text("nope"), ConfigError);
   EXPECT_TRUE(Contains(ExpectError([] { load_scenario("no_such_file.pbtxt"); }).what(),
                        "neither a builtin scenario"));
@@ -401,14 +409,30 @@ INSTANTIATE_TEST_SUITE_P(
                       "coordination.gains.lambda",
                       19,
                       {"needed for scheme OBSERVER_CONTROLLER with feedback STATE"}},
-        FileErrorCase{"VirtualVehicleNotImplemented",
-                      "scheme: OBSERVER_CONTROLLER",
-                      "scheme: VIRTUAL_VEHICLE",
+        FileErrorCase{
+            "VirtualVehicleOutputNeedsFilterGains",
+            "scheme: OBSERVER_CONTROLLER",
+            "scheme: VIRTUAL_VEHICLE",
+            {},
+            "coordination.gains.a",
+            19,
+            {"needed for scheme VIRTUAL_VEHICLE with feedback OUTPUT", "coordination.gains.b"}},
+        FileErrorCase{"VirtualVehicleFilterGainMustBeDiagonal",
+                      "feedback: OUTPUT",
+                      "feedback: OUTPUT",
+                      {"coordination.scheme=VIRTUAL_VEHICLE", "coordination.gains.a.diag=[1,1,1]",
+                       "coordination.gains.b.full=[2,1,0,1,2,0,0,0,2]"},
+                      "coordination.gains.b",
+                      19,
+                      {"must be diagonal"}},
+        FileErrorCase{"SetpointChangeUnderMinimumSeparation",
+                      "  bearing_rad: 1.5707963267948966\n}\n",
+                      "  bearing_rad: 1.5707963267948966\n  min_separation_m: 0.8\n}\n"
+                      "setpoint_changes { at_s: 5 distance_m: 0.5 bearing_rad: 1.5 }\n",
                       {},
-                      "coordination.scheme",
+                      "setpoint_changes[0].distance_m",
                       17,
-                      {"VIRTUAL_VEHICLE is not implemented yet", "coordination.gains.a",
-                       "coordination.gains.b"}},
+                      {"under reference.min_separation_m 0.8 m", "refused"}},
         FileErrorCase{"EmptyManoeuvre",
                       "  model: CYBERSHIP_III\n",
                       "  model: CYBERSHIP_III\n  plan {}\n",

@@ -1,0 +1,34 @@
+#pragma once
+// alongside-sim --study NAME: every case of a named study (common/sim/studies.h) run on every
+// scenario, one table row per case with the scenarios side by side, and per case an overlaid
+// figure of the scenarios. The scenarios are meant to be the schemes under comparison (the
+// default t5.1 and t5.2: observer-controller and virtual vehicle on the same manoeuvre).
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "services/sim/compare.h"
+
+namespace alongside::sim::cli {
+
+/// Scenarios --study runs when --study-scenarios is not given.
+std::vector<std::string> default_study_scenarios();
+
+/// alongside-sim --study NAME --out DIR: runs every case of study `name` on every scenario
+/// (case overrides first, then options.overrides) and writes
+///   <out_dir>/<name>.md         one table, rows = cases; per scenario the steady max and RMS
+///                               position error (m), max heading error (rad), max velocity
+///                               error (m/s), settling time (s), saturated fraction, thrust
+///                               energy (J); then one line per case saying which scenario had
+///                               the smaller steady error; then the cases' overrides
+///   <out_dir>/<name>_<case>.png, .svg   position error norm (log) and applied thrust of every
+///                               scenario overlaid (script <name>_<case>.gp)
+///   <out_dir>/csv/<case>_<label>.csv    the time series, every k-th control step (at most
+///                               about 6000 rows: what the figures draw)
+/// and prints the table and the per-case lines to `out`.
+/// @return the exit code (kBadInput for an unknown study, naming the valid ones).
+int run_study(const std::string& name, const std::vector<std::string>& scenarios,
+              const BatchOptions& options, std::ostream& out);
+
+}  // namespace alongside::sim::cli
