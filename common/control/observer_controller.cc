@@ -98,7 +98,7 @@ struct SfLaw {
     const Vec3 y_hat_ddot = o.x_ddot_r_hat - g.lambda * e_hat_dot;                  // (C.15)
     o.tau_n = t.inertia * y_hat_ddot + t.coriolis_damping * y_hat_dot + t.gravity - g.kd * s_hat -
               g.kp * e;  // (3.9)
-    o.tau = m.actuator_from_generalized(x, o.tau_n);
+    o.tau = t.actuator * o.tau_n;
     o.x_dot_r_hat = y_hat_dot + g.lambda * e_hat;
     SfZ dz = SfZ::Zero();
     dz.segment<3>(3) = e_hat_dot;
@@ -193,7 +193,7 @@ struct OfLaw {
         -(t.inertia_inverse * (g.kp * o.e_tilde) + g.l2 * o.e_tilde) + g.l2 * x_tilde;  // (3.38)
     o.tau_n = t.inertia * o.x_ddot_r_hat + t.coriolis_damping * o.x_dot_r_hat + t.gravity -
               g.kd * e_dot_hat - g.kp * e;  // (3.33)
-    o.tau = m.actuator_from_generalized(x, o.tau_n);
+    o.tau = t.actuator * o.tau_n;
     OfZ dz = OfZ::Zero();
     if (predict_measurement) {
       dz.segment<3>(0) = x_dot_hat - o.x_dot_r_hat;  // = e_dot_hat

@@ -155,9 +155,11 @@ class VirtualVehicleCore {
       const Vector e = xf - xv;
       Z dz = Z::Zero();
       Vector tau_n;
+      Matrix actuator;
       if (feedback_ == VirtualVehicleFeedback::kState) {
         const Vector& xd = w;
         const auto t = m.terms(xf, xd);
+        actuator = t.actuator;
         const Vector e_dot = xd - o.x_dot_v;
         o.s = e_dot + g_.lambda * e;
         const Vector y_dot = o.x_dot_v - g_.lambda * e;        // (4.18)
@@ -173,6 +175,7 @@ class VirtualVehicleCore {
       } else {
         const Vector& xc = w;
         const auto t = m.terms(xf, o.x_dot_v);
+        actuator = t.actuator;
         o.s = xc + g_.b * e;  // theta (4.44)
         tau_n = t.inertia * o.x_ddot_v + t.coriolis_damping * o.x_dot_v + t.gravity - g_.kd * o.s -
                 g_.kp * e;  // (4.40)
@@ -180,7 +183,7 @@ class VirtualVehicleCore {
         dz.template segment<N>(4 * N) = -g_.a * o.s;  // (4.45)
         if (predict) dz.template segment<N>(3 * N) = o.x_dot_f;
       }
-      o.tau = m.actuator_from_generalized(xf, tau_n);
+      o.tau = actuator * tau_n;
       if (predict) dz.template segment<N>(0) = v_ref;
       dz.template segment<N>(N) = o.x_dot_v;
       dz.template segment<N>(2 * N) = e_v;

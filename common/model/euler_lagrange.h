@@ -48,11 +48,17 @@ class EulerLagrangeModel {
     Matrix inertia_inverse;   ///< M*(x)^-1
     Matrix coriolis_damping;  ///< C*(x, x_dot) + D*(x, x_dot)
     Vector gravity;           ///< g(x)
+    Matrix actuator;          ///< tau_act = actuator * tau* (ship: R^T; arm: J^T)
   };
-  /// M*, M*^-1, C* + D* and g at (x, x_dot). Override where a closed form is cheaper.
+  /// M*, M*^-1, C* + D*, g and the actuator map at (x, x_dot). Override where a closed form is
+  /// cheaper.
   virtual Terms terms(const Vector& x, const Vector& x_dot) const {
     const Matrix m = inertia(x);
-    return {m, m.inverse(), coriolis(x, x_dot) + damping(x, x_dot), gravity(x)};
+    Matrix actuator;
+    for (int i = 0; i < N; ++i) {
+      actuator.col(i) = actuator_from_generalized(x, Vector::Unit(i));
+    }
+    return {m, m.inverse(), coriolis(x, x_dot) + damping(x, x_dot), gravity(x), actuator};
   }
 
   /// Maps a generalized force tau* to actuator inputs (ship: tau_b = R^T tau*).

@@ -237,7 +237,7 @@ TwoLinkArmModel::Terms TwoLinkArmModel::terms_at(const Configuration& c,
   const Eigen::Matrix2d cd_q = joint_coriolis(c.q, q_dot_rad_s) + joint_damping() -
                                b * c.j_inv * jacobian_rate(c.q, q_dot_rad_s);
   return {j_inv_t * b * c.j_inv, c.j * b_inv * c.j.transpose(), j_inv_t * cd_q * c.j_inv,
-          j_inv_t * joint_gravity(c.q)};
+          j_inv_t * joint_gravity(c.q), c.j.transpose()};
 }
 
 TwoLinkArmModel::Terms TwoLinkArmModel::terms_at_joint_state(

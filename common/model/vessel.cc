@@ -179,7 +179,7 @@ VesselModel::Terms VesselModel::terms(const Vector& eta_n, const Vector& eta_dot
   const Eigen::Matrix3d& m = params_.mass_b;
   const Eigen::Matrix3d cd_b = coriolis_b(nu_b) - m * skew_yaw(nu_b.z()) + damping_b(nu_b);
   return {r * m * r.transpose(), r * mass_inverse_b_ * r.transpose(), r * cd_b * r.transpose(),
-          Vector::Zero()};
+          Vector::Zero(), r.transpose()};
 }
 
 VesselModel::Vector VesselModel::actuator_from_generalized(const Vector& eta_n,

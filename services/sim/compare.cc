@@ -70,7 +70,9 @@ std::string compare_table(const std::vector<RunRecord>& records) {
 // window t >= 150 s".
 std::string run_description(const RunRecord& r) {
   const SimulationSetup& s = r.run.setup;
-  return r.run.label + ": " + scheme_name(s.scheme) + ", " + feedback_name(s.feedback) +
+  const std::string source =
+      r.run.scenario_arg == r.run.label ? "" : " (" + r.run.scenario_arg + ")";
+  return r.run.label + source + ": " + scheme_name(s.scheme) + ", " + feedback_name(s.feedback) +
          " feedback, " + format_number(s.duration_s) + " s at " + format_number(s.control_rate_hz) +
          " Hz control / " + format_number(s.plant_rate_hz) + " Hz plant, steady window t ≥ " +
          format_number(r.summary.steady_from_s) + " s";
@@ -164,10 +166,21 @@ RunRecord execute_run(const PreparedRun& run, const BatchOptions& options,
   const long every = std::max(1L, csv_every);
   if (csv) {
     o.on_sample = [&](const Sample& s) {
-      if (step++ % every == 0) csv->write(s);
+      if (step++ % every == 0) {
+        csv->write(s);
+        ++rec.csv_rows;
+      }
     };
   }
-  o.should_stop = options.abort_run;
+  bool announced = false;
+  o.should_stop = [&options, &announced, &context] {
+    if (!announced && options.stop_requested && options.stop_requested()) {
+      announced = true;
+      spdlog::warn("{}: stop requested; finishing this run first (a second signal cuts it short)",
+                   context);
+    }
+    return options.abort_run && options.abort_run();
+  };
 
   const SimulationSetup& setup = run.setup;
   spdlog::info(
@@ -198,6 +211,8 @@ RunRecord execute_run(const PreparedRun& run, const BatchOptions& options,
   }
   return rec;
 }
+
+bool plottable(const RunRecord& r) { return !r.csv_path.empty() && r.csv_rows >= 2; }
 
 std::string failure_text(const Summary& s) {
   if (s.finite) return "";
@@ -268,6 +283,20 @@ void create_output_dir(const std::string& dir) {
   }
 }
 
+ExitCode plot_failure(const std::exception& e, const BatchOptions& options, bool any_non_finite,
+                      const std::string& what) {
+  if (options.stop_requested && options.stop_requested()) {
+    spdlog::warn("interrupted while plotting {}: {}", what, e.what());
+    return kInterrupted;
+  }
+  if (any_non_finite) {
+    spdlog::warn("plotting {} failed, a run being non-finite: {}", what, e.what());
+    return kNonFinite;
+  }
+  spdlog::error("plotting {} failed: {}", what, e.what());
+  return kOutputError;
+}
+
 ExitCode batch_exit_code(const std::vector<RunRecord>& records, bool interrupted,
                          bool output_failed) {
   if (output_failed) return kOutputError;
@@ -325,7 +354,7 @@ int run_compare(const std::vector<std::string>& scenarios, const BatchOptions& o
 
   bool output_failed = false;
   if (!options.out_dir.empty()) {
-    const bool figures = !interrupted && !records.empty();
+    const bool figures = !interrupted && std::any_of(records.begin(), records.end(), plottable);
     try {
       const std::string md = (fs::path(options.out_dir) / "compare.md").string();
       write_text_file(md, compare_markdown(records, options, table, figures));
@@ -338,6 +367,10 @@ int run_compare(const std::vector<std::string>& scenarios, const BatchOptions& o
       OverlayPlotRequest plot;
       std::vector<std::string> labels;
       for (const RunRecord& r : records) {
+        if (!plottable(r)) {
+          spdlog::warn("scenario {} left out of the figures: fewer than 2 samples", r.run.label);
+          continue;
+        }
         plot.runs.push_back({r.csv_path,
                              r.run.label + ": " + scheme_name(r.run.setup.scheme) + ", " +
                                  feedback_name(r.run.setup.feedback),
@@ -354,18 +387,17 @@ int run_compare(const std::vector<std::string>& scenarios, const BatchOptions& o
       try {
         for (const auto& f : render_overlay_plots(plot)) spdlog::info("plot written: {}", f);
       } catch (const std::exception& e) {
-        if (options.stop_requested && options.stop_requested()) {
-          // Ctrl-C reaches gnuplot too (same process group): an interruption, not a failure.
-          spdlog::warn("interrupted while plotting: {}", e.what());
-          interrupted = true;
-        } else {
-          spdlog::error("plotting failed: {}", e.what());
-          output_failed = true;
-        }
+        const bool any_non_finite = std::any_of(
+            records.begin(), records.end(), [](const RunRecord& r) { return !r.summary.finite; });
+        const ExitCode c = plot_failure(e, options, any_non_finite, "the comparison figures");
+        interrupted = interrupted || c == kInterrupted;
+        output_failed = output_failed || c == kOutputError;
       }
     } else if (interrupted) {
       spdlog::warn("interrupted: figures skipped; {} holds the table and CSVs of the runs done",
                    options.out_dir);
+    } else {
+      spdlog::warn("no run has 2 samples to plot: figures skipped");
     }
   }
   return batch_exit_code(records, interrupted, output_failed);

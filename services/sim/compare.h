@@ -61,7 +61,11 @@ struct RunRecord {
   PreparedRun run;
   Summary summary;
   std::string csv_path;  ///< empty if no CSV was written
+  long csv_rows = 0;     ///< data rows written to csv_path
 };
+
+/// Whether a run's CSV can be drawn (2 rows at least; a run that diverged at once cannot).
+bool plottable(const RunRecord& r);
 
 /// Loads `scenario_arg` (builtin id or file) with `overrides` and maps it to a setup.
 /// @throws BatchError(kBadInput) naming the scenario and the problem.
@@ -104,6 +108,13 @@ void write_text_file(const std::string& path, const std::string& text);
 
 /// Creates `dir` (and parents). @throws BatchError(kOutputError).
 void create_output_dir(const std::string& dir);
+
+/// Logs a failure to plot `what` and says how it counts: kInterrupted if a stop was requested
+/// (Ctrl-C reaches gnuplot too, being in the same process group), kNonFinite if a drawn run
+/// was not finite (a diverged run can leave a window gnuplot cannot draw; logged as a warning),
+/// else kOutputError.
+ExitCode plot_failure(const std::exception& e, const BatchOptions& options, bool any_non_finite,
+                      const std::string& what);
 
 /// The exit code of a finished batch: kOutputError > kNonFinite > kInterrupted > kOk.
 ExitCode batch_exit_code(const std::vector<RunRecord>& records, bool interrupted,

@@ -1,4 +1,5 @@
-// Thesis-style figures of a closed-loop run (Ch. 5), drawn by gnuplot from the CSV of CsvWriter.
+// Thesis-style figures of a closed-loop run (Ch. 5), drawn by gnuplot from the CSV of CsvWriter,
+// and overlaid figures of several runs (render_overlay_plots, further down).
 //
 // Notation (NED frame, x = [n, e, psi]^T the follower pose, x_r the pose of the reference
 // vehicle, i.e. the point the follower is to hold relative to the leader):
@@ -178,11 +179,13 @@ std::vector<std::string> required_columns(const std::vector<TimeFigure>& figures
 
 // Checks that the CSV header names every column the figures use, for a clear message before
 // gnuplot runs (the script checks it again, for when it is rerun on another file).
-void check_csv_header(const fs::path& csv, const std::vector<std::string>& need) {
+void check_csv_header(const fs::path& csv, const std::vector<std::string>& need,
+                      std::string_view caller) {
   std::ifstream in(csv);
   std::string header;
   if (!std::getline(in, header)) {
-    throw std::runtime_error("render_plots: cannot read the header line of " + csv.string());
+    throw std::runtime_error(std::string(caller) + ": cannot read the header line of " +
+                             csv.string());
   }
   std::vector<std::string> have;
   std::istringstream fields(header);
@@ -195,7 +198,8 @@ void check_csv_header(const fs::path& csv, const std::vector<std::string>& need)
   for (int i = 0; i < 2; ++i) {
     std::string row;
     if (!std::getline(in, row) || row.find_first_not_of(" \t\r") == std::string::npos) {
-      throw std::runtime_error("render_plots: " + csv.string() + " has fewer than 2 data rows");
+      throw std::runtime_error(std::string(caller) + ": " + csv.string() +
+                               " has fewer than 2 data rows");
     }
   }
   std::string missing;
@@ -205,7 +209,8 @@ void check_csv_header(const fs::path& csv, const std::vector<std::string>& need)
     }
   }
   if (!missing.empty()) {
-    throw std::runtime_error("render_plots: " + csv.string() + " lacks the column(s) " + missing);
+    throw std::runtime_error(std::string(caller) + ": " + csv.string() + " lacks the column(s) " +
+                             missing);
   }
 }
 
@@ -786,7 +791,7 @@ std::vector<std::string> render_plots(const std::string& csv_path, const std::st
   }
   const std::vector<TimeFigure> figures = time_figures();
   const std::vector<std::string> columns = required_columns(figures);
-  check_csv_header(csv, columns);
+  check_csv_header(csv, columns, "render_plots");
   fs::create_directories(out_dir);
   const fs::path dir = fs::absolute(out_dir);
 
@@ -813,7 +818,7 @@ std::vector<std::string> render_overlay_plots(const OverlayPlotRequest& request)
     if (!fs::is_regular_file(csv)) {
       throw std::runtime_error("render_overlay_plots: no CSV file " + csv.string());
     }
-    check_csv_header(csv, columns);
+    check_csv_header(csv, columns, "render_overlay_plots");
     csvs.push_back(csv);
   }
   fs::create_directories(request.out_dir);

@@ -136,10 +136,10 @@ std::string study_markdown(const std::string& name, const std::vector<CaseRuns>&
   // The scenarios as the first case ran them (the cases change disturbances, not rates).
   for (const PreparedRun& r : cases.front().runs) {
     const SimulationSetup& s = r.setup;
-    md << "- " << r.label << ": " << scheme_name(s.scheme) << ", " << feedback_name(s.feedback)
-       << " feedback, " << format_number(s.duration_s) << " s at "
-       << format_number(s.control_rate_hz) << " Hz control / " << format_number(s.plant_rate_hz)
-       << " Hz plant, steady window t ≥ "
+    md << "- " << r.label << (r.scenario_arg == r.label ? "" : " (" + r.scenario_arg + ")") << ": "
+       << scheme_name(s.scheme) << ", " << feedback_name(s.feedback) << " feedback, "
+       << format_number(s.duration_s) << " s at " << format_number(s.control_rate_hz)
+       << " Hz control / " << format_number(s.plant_rate_hz) << " Hz plant, steady window t ≥ "
        << format_number(options.steady_from_s.value_or(0.5 * s.duration_s)) << " s\n";
   }
   md << "- overrides on every run, after the case's own: "
@@ -280,9 +280,15 @@ int run_study(const std::string& name, const std::vector<std::string>& scenarios
     for (const CaseRuns& c : cases) {
       OverlayPlotRequest plot;
       for (size_t i = 0; i < c.runs.size(); ++i) {
+        if (!plottable(*c.records[i])) {
+          spdlog::warn("case {} scenario {} left out of the figure: fewer than 2 samples",
+                       c.study_case.name, c.runs[i].label);
+          continue;
+        }
         plot.runs.push_back({c.records[i]->csv_path, scheme_label(c.runs[i]), c.runs[i].label});
         plot.steady_from_s = std::max(plot.steady_from_s, c.records[i]->summary.steady_from_s);
       }
+      if (plot.runs.empty()) continue;
       plot.out_dir = options.out_dir;
       plot.script_name = name + "_" + c.study_case.name + ".gp";
       plot.title = name + ": " + c.study_case.name + ", " + join(labels, " vs ");
@@ -290,15 +296,19 @@ int run_study(const std::string& name, const std::vector<std::string>& scenarios
       try {
         for (const auto& f : render_overlay_plots(plot)) spdlog::info("plot written: {}", f);
       } catch (const std::exception& e) {
-        if (options.stop_requested && options.stop_requested()) {
-          // Ctrl-C reaches gnuplot too (same process group): an interruption, not a failure.
-          spdlog::warn("interrupted while plotting case {}: {}", c.study_case.name, e.what());
+        const bool any_non_finite =
+            std::any_of(c.records.begin(), c.records.end(),
+                        [](const std::optional<RunRecord>& r) { return !r->summary.finite; });
+        const ExitCode code =
+            plot_failure(e, options, any_non_finite, "the figure of case " + c.study_case.name);
+        if (code == kInterrupted) {
           interrupted = true;
-        } else {
-          spdlog::error("plotting case {} failed: {}", c.study_case.name, e.what());
-          output_failed = true;
+          break;
         }
-        break;
+        if (code == kOutputError) {
+          output_failed = true;
+          break;  // gnuplot itself fails: the other cases would too
+        }
       }
       if (options.stop_requested && options.stop_requested()) {
         spdlog::warn("interrupted: remaining figures skipped");
