@@ -40,6 +40,7 @@ function(alongside_target_options target)
   endif()
 endfunction()
 
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 

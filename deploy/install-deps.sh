@@ -7,7 +7,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git clang-format
   # math, logging, config, CLI, JSON
-  libeigen3-dev libspdlog-dev libfmt-dev libprotobuf-dev protobuf-compiler
+  libeigen3-dev libgeographiclib-dev libspdlog-dev libfmt-dev libprotobuf-dev protobuf-compiler
   nlohmann-json3-dev libcli11-dev
   # middleware (Fast DDS 2.9), used by the services
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
