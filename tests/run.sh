@@ -12,6 +12,8 @@ jobs="${ALONGSIDE_JOBS:-$(nproc)}"
 echo "== build ($build)"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" -j "$jobs"
+# Shared-memory segments left by a killed Fast DDS process would confuse the DDS tests.
+fastdds shm clean >/dev/null 2>&1 || true
 echo "== tests"
 ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 600
 
@@ -19,6 +21,6 @@ echo "== sanitizer build ($build-asan): unit tests under ASan + UBSan"
 cmake -S "$root" -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DALONGSIDE_SANITIZE=ON \
   -DALONGSIDE_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$build-asan" -j "$jobs" --target model_test control_test config_test sim_test manipulator_test \
-  ais_test dds_test
+  ais_test dds_test scaled_clock_test
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$build-asan" -j "$jobs" -L unit --output-on-failure --timeout 600

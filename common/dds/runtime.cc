@@ -1,0 +1,326 @@
+#include "common/dds/runtime.h"
+
+#include <cstdlib>
+#include <exception>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <system_error>
+#include <utility>
+
+namespace alongside::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+constexpr int kMaxDomainId = 232;  // Fast DDS default port mapping: 7400 + 250 * domain < 65536
+
+/// The profiles files already loaded in this process (Fast DDS keeps profiles per process).
+std::mutex& profiles_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+void load_profiles_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw DdsError("DDS profiles file '" + path + "' does not exist or is not a regular file");
+  }
+  std::lock_guard<std::mutex> lock(profiles_mutex());
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // fastdds-notes.md: default QoS reads built-in defaults until load_profiles() has run.
+  if (factory->load_profiles() != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("Fast DDS load_profiles() failed (check FASTRTPS_DEFAULT_PROFILES_FILE)");
+  }
+  if (factory->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot load DDS profiles file '" + path + "' (invalid Fast DDS XML)");
+  }
+}
+
+}  // namespace
+
+std::string resolve_profiles_file(const ParticipantOptions& options) {
+  if (!options.profiles_file.empty()) return options.profiles_file;
+  const char* env = std::getenv("FASTDDS_DEFAULT_PROFILES_FILE");
+  if (env != nullptr && *env != '\0') return env;
+  if (!options.fallback_profiles_file.empty()) return options.fallback_profiles_file;
+  throw DdsError(
+      "no DDS profiles file: give one (--profiles), set FASTDDS_DEFAULT_PROFILES_FILE, or pass "
+      "the default deploy/qos/alongside_profiles.xml");
+}
+
+namespace detail {
+
+/// Owns the DomainParticipant, its Publisher, Subscriber and Topics.
+class ParticipantCore {
+ public:
+  ParticipantCore(const ParticipantOptions& options, std::string profiles_file)
+      : domain_id_(options.domain_id), profiles_file_(std::move(profiles_file)) {
+    if (domain_id_ < 0 || domain_id_ > kMaxDomainId) {
+      throw DdsError("DDS domain id " + std::to_string(domain_id_) + " is outside 0.." +
+                     std::to_string(kMaxDomainId));
+    }
+    load_profiles_file(profiles_file_);
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile(options.profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no participant profile '" + options.profile + "' in '" + profiles_file_ +
+                     "'");
+    }
+    participant_ = factory->create_participant_with_profile(
+        static_cast<fdds::DomainId_t>(domain_id_), options.profile);
+    if (participant_ == nullptr) {
+      throw DdsError("cannot create DDS participant from profile '" + options.profile +
+                     "' on domain " + std::to_string(domain_id_));
+    }
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    if (publisher_ == nullptr || subscriber_ == nullptr) {
+      teardown();
+      throw DdsError("cannot create DDS publisher/subscriber on domain " +
+                     std::to_string(domain_id_));
+    }
+  }
+
+  ~ParticipantCore() { teardown(); }
+  ParticipantCore(const ParticipantCore&) = delete;
+  ParticipantCore& operator=(const ParticipantCore&) = delete;
+
+  fdds::TypeSupport register_type(fdds::TypeSupport type) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::string name = type.get_type_name();
+    fdds::TypeSupport existing = participant_->find_type(name);
+    if (!existing.empty()) return existing;
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot register DDS type '" + name + "'");
+    }
+    return type;
+  }
+
+  /// The topic of that name, created with default topic QoS on first use.
+  fdds::Topic* topic(const std::string& name, const std::string& type_name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = topics_.find(name);
+    if (it != topics_.end()) {
+      if (it->second->get_type_name() != type_name) {
+        throw DdsError("DDS topic '" + name + "' exists with type '" + it->second->get_type_name() +
+                       "', not '" + type_name + "'");
+      }
+      return it->second;
+    }
+    fdds::Topic* created = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (created == nullptr) {
+      throw DdsError("cannot create DDS topic '" + name + "' of type '" + type_name + "'");
+    }
+    topics_.emplace(name, created);
+    return created;
+  }
+
+  fdds::DataWriter* create_writer(const std::string& topic_name, const std::string& type_name,
+                                  const std::string& profile, fdds::DataWriterListener* listener) {
+    fdds::Topic* t = topic(topic_name, type_name);
+    fdds::DataWriterQos qos;
+    if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no data_writer profile '" + profile + "' in '" + profiles_file_ + "'");
+    }
+    fdds::DataWriter* w = publisher_->create_datawriter_with_profile(t, profile, listener);
+    if (w == nullptr) {
+      throw DdsError("cannot create DDS writer on topic '" + topic_name + "' from profile '" +
+                     profile + "'");
+    }
+    return w;
+  }
+
+  fdds::DataReader* create_reader(const std::string& topic_name, const std::string& type_name,
+                                  const std::string& profile, fdds::DataReaderListener* listener) {
+    fdds::Topic* t = topic(topic_name, type_name);
+    fdds::DataReaderQos qos;
+    if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no data_reader profile '" + profile + "' in '" + profiles_file_ + "'");
+    }
+    fdds::DataReader* r = subscriber_->create_datareader_with_profile(t, profile, listener);
+    if (r == nullptr) {
+      throw DdsError("cannot create DDS reader on topic '" + topic_name + "' from profile '" +
+                     profile + "'");
+    }
+    return r;
+  }
+
+  void delete_writer(fdds::DataWriter* writer) {
+    if (writer != nullptr) publisher_->delete_datawriter(writer);
+  }
+  void delete_reader(fdds::DataReader* reader) {
+    if (reader != nullptr) subscriber_->delete_datareader(reader);
+  }
+
+  int domain_id() const { return domain_id_; }
+  const std::string& profiles_file() const { return profiles_file_; }
+
+ private:
+  void teardown() noexcept {
+    if (participant_ == nullptr) return;
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    participant_ = nullptr;
+  }
+
+  const int domain_id_;
+  const std::string profiles_file_;
+  std::mutex mutex_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+};
+
+// ---- StatusWaiter -----------------------------------------------------------------------
+
+bool StatusWaiter::wait_for(const std::function<bool(const LinkStats&)>& pred,
+                            std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return pred(stats); });
+}
+
+void StatusWaiter::notify() {
+  // Taking the lock orders the (atomic) update before a waiter's predicate check, so no
+  // wake-up is lost between its check and its wait.
+  { std::lock_guard<std::mutex> lock(mutex_); }
+  changed_.notify_all();
+}
+
+// ---- WriterListener ---------------------------------------------------------------------
+
+void WriterListener::on_publication_matched(fdds::DataWriter* /*writer*/,
+                                            const fdds::PublicationMatchedStatus& info) {
+  status_.stats.matched.store(info.current_count);
+  status_.notify();
+}
+
+void WriterListener::on_offered_deadline_missed(fdds::DataWriter* /*writer*/,
+                                                const fdds::OfferedDeadlineMissedStatus& status) {
+  status_.stats.deadline_missed.fetch_add(
+      static_cast<std::uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
+  status_.notify();
+}
+
+void WriterListener::on_offered_incompatible_qos(
+    fdds::DataWriter* /*writer*/, const fdds::OfferedIncompatibleQosStatus& /*status*/) {
+  status_.stats.incompatible_qos.fetch_add(1);
+  status_.notify();
+}
+
+void WriterListener::on_liveliness_lost(fdds::DataWriter* /*writer*/,
+                                        const fdds::LivelinessLostStatus& status) {
+  status_.stats.liveliness_lost.fetch_add(
+      static_cast<std::uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
+  status_.notify();
+}
+
+// ---- ReaderListenerBase -----------------------------------------------------------------
+
+void ReaderListenerBase::on_data_available(fdds::DataReader* reader) {
+  try {
+    const std::uint64_t taken = take_all(*reader);
+    status_.stats.samples_received.fetch_add(taken);
+  } catch (...) {  // nothing may escape into Fast DDS's thread
+    status_.stats.listener_errors.fetch_add(1);
+  }
+  status_.notify();
+}
+
+void ReaderListenerBase::on_subscription_matched(fdds::DataReader* /*reader*/,
+                                                 const fdds::SubscriptionMatchedStatus& info) {
+  status_.stats.matched.store(info.current_count);
+  status_.notify();
+}
+
+void ReaderListenerBase::on_requested_deadline_missed(
+    fdds::DataReader* /*reader*/, const fdds::RequestedDeadlineMissedStatus& status) {
+  status_.stats.deadline_missed.fetch_add(
+      static_cast<std::uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
+  status_.notify();
+}
+
+void ReaderListenerBase::on_requested_incompatible_qos(
+    fdds::DataReader* /*reader*/, const fdds::RequestedIncompatibleQosStatus& /*status*/) {
+  status_.stats.incompatible_qos.fetch_add(1);
+  status_.notify();
+}
+
+void ReaderListenerBase::on_sample_lost(fdds::DataReader* /*reader*/,
+                                        const fdds::SampleLostStatus& status) {
+  status_.stats.samples_lost.fetch_add(
+      static_cast<std::uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
+  status_.notify();
+}
+
+void ReaderListenerBase::on_sample_rejected(fdds::DataReader* /*reader*/,
+                                            const fdds::SampleRejectedStatus& status) {
+  status_.stats.samples_rejected.fetch_add(
+      static_cast<std::uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
+  status_.notify();
+}
+
+void ReaderListenerBase::on_liveliness_changed(fdds::DataReader* /*reader*/,
+                                               const fdds::LivelinessChangedStatus& status) {
+  status_.stats.liveliness_changes.fetch_add(1);
+  status_.stats.alive_writers.store(status.alive_count);
+  status_.notify();
+}
+
+// ---- WriterCore / ReaderCore ------------------------------------------------------------
+
+WriterCore::WriterCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
+                       fdds::TypeSupport type, const std::string& profile)
+    : participant_(std::move(participant)), topic_(topic) {
+  writer_ = participant_->create_writer(topic, type.get_type_name(), profile, &listener_);
+}
+
+WriterCore::~WriterCore() {
+  writer_->set_listener(nullptr);
+  participant_->delete_writer(writer_);
+}
+
+bool WriterCore::write(void* sample) { return writer_->write(sample); }
+
+ReaderCore::ReaderCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
+                       fdds::TypeSupport type, const std::string& profile,
+                       fdds::DataReaderListener* listener)
+    : participant_(std::move(participant)), topic_(topic) {
+  reader_ = participant_->create_reader(topic, type.get_type_name(), profile, listener);
+}
+
+ReaderCore::~ReaderCore() {
+  reader_->set_listener(nullptr);
+  participant_->delete_reader(reader_);
+}
+
+}  // namespace detail
+
+// ---- Participant ------------------------------------------------------------------------
+
+Participant::Participant(const ParticipantOptions& options)
+    : core_(std::make_shared<detail::ParticipantCore>(options, resolve_profiles_file(options))) {}
+
+Participant::~Participant() = default;
+
+int Participant::domain_id() const { return core_->domain_id(); }
+
+const std::string& Participant::profiles_file() const { return core_->profiles_file(); }
+
+fdds::TypeSupport Participant::register_type_support(fdds::TypeSupport type) {
+  return core_->register_type(std::move(type));
+}
+
+}  // namespace alongside::dds

@@ -1,0 +1,65 @@
+#pragma once
+// alongside::dds::ScaledClock: the shared scenario clock of issue 4, item 4. Every process runs
+// on the wall clock (time scale 1) or on the same scaled clock (--time-scale 10 runs ten times
+// faster): scenario time since a shared epoch = wall time since that epoch * time_scale. With
+// one epoch (from the deployment) all processes agree on scenario time without talking.
+//
+// Shutdown: sleep_until_scenario() waits on a condition variable that stop() wakes, so a
+// SIGINT/SIGTERM handler that only flips an atomic flag, seen by a thread that then calls
+// stop() (stop() is not async-signal-safe), ends a long sleep at once.
+//
+// The clock is std::chrono::system_clock (shared between processes and hosts); a wall-clock
+// step moves scenario time with it.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+
+namespace alongside::dds {
+
+class ScaledClock {
+ public:
+  /// Largest accepted time scale.
+  static constexpr double kMaxTimeScale = 1000.0;
+
+  /// time_scale: scenario seconds per wall second, finite and in (0, kMaxTimeScale]; epoch:
+  /// the wall instant of scenario time 0. Throws std::invalid_argument naming the bad value.
+  ScaledClock(double time_scale, std::chrono::system_clock::time_point epoch);
+
+  ScaledClock(const ScaledClock&) = delete;
+  ScaledClock& operator=(const ScaledClock&) = delete;
+
+  /// Scenario time since the epoch, ns (negative before the epoch).
+  std::int64_t now_ns() const;
+
+  /// Scenario time as ns since the Unix epoch: epoch (Unix ns) + now_ns(). What the processes
+  /// put in source_time_ns (idl/alongside.idl).
+  std::int64_t now_unix_ns() const;
+
+  /// Blocks until now_ns() >= scenario_ns (returns true) or stop() is called (returns false,
+  /// also when stop() came first). Returns at once if the time has passed.
+  bool sleep_until_scenario(std::int64_t scenario_ns);
+
+  /// Wakes every sleep_until_scenario() and makes later ones return false at once. Thread-safe;
+  /// not async-signal-safe (call it from a normal thread, not from a signal handler).
+  void stop();
+
+  /// True once stop() was called.
+  bool stopped() const;
+
+  double time_scale() const { return time_scale_; }
+  std::chrono::system_clock::time_point epoch() const { return epoch_; }
+
+ private:
+  /// The wall instant at which scenario time reaches scenario_ns (rounded up).
+  std::chrono::system_clock::time_point wall_time_of(std::int64_t scenario_ns) const;
+
+  const double time_scale_;
+  const std::chrono::system_clock::time_point epoch_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopped_ = false;
+};
+
+}  // namespace alongside::dds

@@ -1,0 +1,223 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Alongside QoS profiles (Fast DDS 2.9 XML), by role. Code names a profile, never a QoS number
+  (style.md, "Middleware: profiles, RAII, quiet shutdown"). Loaded by alongside::dds::Participant
+  (common/dds/runtime.h) from: the path given by the process (a profiles flag), else the
+  environment variable FASTDDS_DEFAULT_PROFILES_FILE, else this file.
+
+  Participant profiles (the domain id comes from code or the domain flag, not from here):
+    alongside_participant        default transports: shared memory + UDPv4 (is_default_profile)
+    alongside_participant_udp    UDPv4 only (no shared memory), e.g. for tests and packet capture
+
+  DataWriter / DataReader profiles, one pair per topic role (<role>_writer, <role>_reader):
+    position_report_*      PositionReport (leader, 10 Hz): BEST_EFFORT, VOLATILE, KEEP_LAST 1,
+                           deadline 200 ms (both ends), liveliness AUTOMATIC lease 1 s
+    own_ship_state_*       OwnShipState (vessel, 10 Hz): same as position_report
+    thrust_command_*       ThrustCommand (follower -> vessel): RELIABLE, VOLATILE, KEEP_LAST 1,
+                           deadline 100 ms (both ends), liveliness AUTOMATIC lease 1 s,
+                           writer heartbeat 50 ms (the 3 s default repairs too slowly)
+    coordination_status_*  CoordinationStatus (follower -> all): RELIABLE, VOLATILE, KEEP_LAST 10
+    static_voyage_data_*   StaticVoyageData (leader, on change): RELIABLE, TRANSIENT_LOCAL,
+                           KEEP_LAST 1 (late joiners get the latest per ship)
+    station_setpoint_*     StationSetpoint (operator -> follower): same as static_voyage_data
+
+  Fast DDS traps kept in mind (shared/spec/fastdds-notes.md): a deadline must be set on both
+  ends or they do not match (a writer with the default infinite deadline does not match a reader
+  requesting one); the DataReader default is BEST_EFFORT and the DataWriter default RELIABLE,
+  so every profile here states reliability on both ends; the writer's liveliness lease must
+  not exceed the reader's.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>alongside_udpv4</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="alongside_participant" is_default_profile="true">
+      <rtps>
+        <name>alongside</name>
+      </rtps>
+    </participant>
+
+    <participant profile_name="alongside_participant_udp">
+      <rtps>
+        <name>alongside_udp</name>
+        <userTransports>
+          <transport_id>alongside_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- PositionReport, 10 Hz stream (writer) -->
+    <data_writer profile_name="position_report_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+    </data_writer>
+
+    <!-- PositionReport, 10 Hz stream (reader) -->
+    <data_reader profile_name="position_report_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_reader>
+
+    <!-- OwnShipState, 10 Hz stream (writer) -->
+    <data_writer profile_name="own_ship_state_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+    </data_writer>
+
+    <!-- OwnShipState, 10 Hz stream (reader) -->
+    <data_reader profile_name="own_ship_state_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_reader>
+
+    <!-- ThrustCommand, commands at the control rate (writer) -->
+    <data_writer profile_name="thrust_command_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+
+    <!-- ThrustCommand, commands at the control rate (reader) -->
+    <data_reader profile_name="thrust_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_reader>
+
+    <!-- CoordinationStatus (writer) -->
+    <data_writer profile_name="coordination_status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+
+    <!-- CoordinationStatus (reader) -->
+    <data_reader profile_name="coordination_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- StaticVoyageData, latest per ship for late joiners (writer) -->
+    <data_writer profile_name="static_voyage_data_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+
+    <!-- StaticVoyageData, latest per ship for late joiners (reader) -->
+    <data_reader profile_name="static_voyage_data_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- StationSetpoint, latest per vessel for late joiners (writer) -->
+    <data_writer profile_name="station_setpoint_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+
+    <!-- StationSetpoint, latest per vessel for late joiners (reader) -->
+    <data_reader profile_name="station_setpoint_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>
