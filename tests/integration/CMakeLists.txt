@@ -5,3 +5,13 @@ alongside_add_gtest(sim_cli_test
   LABELS integration)
 target_compile_definitions(sim_cli_test PRIVATE ALONGSIDE_SIM_BIN="$<TARGET_FILE:alongside-sim>")
 add_dependencies(sim_cli_test alongside-sim)
+
+# alongside-leader: the real process on a test-unique domain, heard by a real DDS reader.
+alongside_add_gtest(leader_process_test
+  SOURCES leader_process_test.cc
+  LIBS alongside::sim alongside::config alongside::ais alongside::dds alongside::dds_runtime
+  LABELS integration)
+target_compile_definitions(leader_process_test PRIVATE
+  ALONGSIDE_LEADER_BIN="$<TARGET_FILE:alongside-leader>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(leader_process_test alongside-leader)

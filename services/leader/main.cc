@@ -1,0 +1,367 @@
+// alongside-leader: simulates the main ship (the leader) under its own autopilot on the
+// scenario's manoeuvre plan and publishes what its AIS transponder would, over Fast DDS:
+//
+//   alongside/position_report     PositionReport (AIS class A, message 1) at --rate-hz,
+//                                 profile position_report_writer (best effort, deadline)
+//   alongside/static_voyage_data  StaticVoyageData (message 5) once at start (nothing in it
+//                                 changes while the process runs), profile
+//                                 static_voyage_data_writer (transient local: late joiners
+//                                 get it)
+//
+//   alongside-leader [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
+//                    [--time-scale X] [--rate-hz HZ] [--duration-s S] [--mmsi N] [--name S]
+//                    [--call-sign S] [--origin-lat-deg D] [--origin-lon-deg D] [--log-level L]
+//
+// A thin shell (style.md): config -> LeaderTwin (services/leader/leader_core.h, the same plant
+// and autopilot as sim::run) -> position_fix() -> ais::encode / validate -> DDS. Report k is
+// the state at scenario time t_k = k / rate_hz, stamped source_time_ns = epoch + t_k on the
+// ScaledClock, with sequence_number k (so a gap is a sample not sent).
+//
+// Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
+// line, scenario or identity, or DDS failed at start (the message names what); 2 the leader's
+// state became non-finite (never expected).
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/ais/local_ned_frame.h"
+#include "common/ais/position_fix.h"
+#include "common/ais/units.h"
+#include "common/ais/validate.h"
+#include "common/config/scenario_loader.h"
+#include "common/dds/adapter.h"
+#include "common/dds/runtime.h"
+#include "common/dds/scaled_clock.h"
+#include "common/sim/scenario_setup.h"
+#include "idl/alongside.h"
+#include "idl/alongsidePubSubTypes.h"
+#include "services/leader/leader_core.h"
+
+#ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
+#define ALONGSIDE_DEFAULT_PROFILES_FILE ""
+#endif
+
+namespace alongside {
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kBadInput = 1;
+constexpr int kNonFinite = 2;
+
+constexpr const char* kPositionTopic = "alongside/position_report";
+constexpr const char* kStaticTopic = "alongside/static_voyage_data";
+
+/// Defaults. The MMSI is fictitious (Norwegian MID 257), for simulation and tests only.
+constexpr std::uint32_t kDefaultMmsi = 257'000'001;
+/// The WGS84 origin of the local NED plane: Trondheimsfjorden, off Trondheim.
+constexpr double kDefaultOriginLatDeg = 63.45;
+constexpr double kDefaultOriginLonDeg = 10.38;
+/// Scenario seconds between status lines.
+constexpr std::int64_t kStatusPeriodNs = 10'000'000'000;
+/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
+constexpr std::chrono::milliseconds kWatchPeriod{20};
+
+using PositionWriter = dds::Writer<dds::PositionReport, dds::PositionReportPubSubType>;
+using StaticWriter = dds::Writer<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
+
+// SIGINT/SIGTERM received so far; the handler does nothing else.
+std::atomic<int> g_signals{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
+extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
+
+/// Positive, finite and at most `max`.
+CLI::Validator positive_up_to(double max, const std::string& name) {
+  return CLI::Validator(
+      [max](std::string& in) -> std::string {
+        double v = 0.0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(in, &used);
+          if (used != in.size()) return "not a number: " + in;
+        } catch (const std::exception&) {
+          return "not a number: " + in;
+        }
+        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
+          return "must be in (0, " + std::to_string(max) + "], got " + in;
+        }
+        return {};
+      },
+      "(0, " + std::to_string(max) + "]", name);
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
+  return out.empty() ? "none" : out;
+}
+
+/// What the loop did, for the status and final lines.
+struct Counts {
+  std::uint64_t reports_sent = 0;
+  std::uint64_t reports_rejected = 0;  ///< failed encode/validate (never expected)
+  std::uint64_t write_failed = 0;      ///< Fast DDS refused the sample
+  std::uint64_t static_sent = 0;
+};
+
+}  // namespace
+
+int run_leader(int argc, char** argv) {
+  CLI::App app{
+      "alongside-leader: simulates the main ship under its autopilot on a scenario's leader plan "
+      "and publishes its AIS PositionReport (topic alongside/position_report) and "
+      "StaticVoyageData (alongside/static_voyage_data) over Fast DDS."};
+  std::string scenario_arg = "t5.1";
+  std::vector<std::string> overrides;
+  int domain = 0;
+  std::string profiles;
+  double time_scale = 1.0;
+  double rate_hz = 10.0;
+  std::uint32_t mmsi = kDefaultMmsi;
+  std::string name = "ALONGSIDE LEADER";
+  std::string call_sign = "LEADER1";
+  double origin_lat_deg = kDefaultOriginLatDeg;
+  double origin_lon_deg = kDefaultOriginLonDeg;
+  std::optional<double> duration_opt;
+  std::string log_level = "info";
+
+  app.add_option("--config", scenario_arg,
+                 "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
+                     ") or a .pbtxt/.json file, as for alongside-sim; the leader part is used")
+      ->capture_default_str();
+  app.add_option("--set", overrides,
+                 "Override one scenario field, e.g. --set leader.plan[0].sine.speed_m_s=0.2 "
+                 "(repeatable; see alongside-sim --help-config)");
+  app.add_option("--domain", domain, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--profiles", profiles,
+                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
+                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
+  app.add_option("--time-scale", time_scale,
+                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
+                 "faster than real time)")
+      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
+      ->capture_default_str();
+  app.add_option("--rate-hz", rate_hz, "PositionReport rate, per scenario second")
+      ->check(positive_up_to(1000.0, "RATE"))
+      ->capture_default_str();
+  app.add_option("--duration-s", duration_opt,
+                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
+                 "until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--mmsi", mmsi, "The leader's MMSI, 9 digits (default: a fictitious test MMSI)")
+      ->check(CLI::Range(100'000'000U, 999'999'999U))
+      ->capture_default_str();
+  app.add_option("--name", name,
+                 "Ship name in StaticVoyageData: <= 20 characters of the AIS six-bit set "
+                 "(upper case, digits, space, punctuation)")
+      ->capture_default_str();
+  app.add_option("--call-sign", call_sign,
+                 "Call sign in StaticVoyageData: <= 7 characters of the AIS six-bit set")
+      ->capture_default_str();
+  app.add_option("--origin-lat-deg", origin_lat_deg,
+                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
+                 "(default: off Trondheim)")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  app.add_option("--origin-lon-deg", origin_lon_deg,
+                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
+      ->check(CLI::Range(-180.0, 180.0))
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kBadInput;
+  }
+
+  auto logger = spdlog::stderr_color_mt("alongside-leader");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  // ---- config ------------------------------------------------------------------------------
+  sim::SimulationSetup setup;
+  try {
+    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
+  } catch (const config::ConfigError& e) {
+    spdlog::error("scenario rejected: {}", e.what());
+    return kBadInput;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
+    return kBadInput;
+  }
+  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
+  if (setup.manipulator) {
+    spdlog::error("scenario {} rejected: a manipulator scenario has no leader ship",
+                  setup.scenario_id);
+    return kBadInput;
+  }
+  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const leader::ShipIdentity ship{mmsi, name, call_sign};
+  if (const ais::Validation v = ais::validate(leader::static_voyage_data(ship, 0, 0)); !v) {
+    spdlog::error("ship identity rejected: {}", v.error().message());
+    return kBadInput;
+  }
+  std::optional<ais::LocalNedFrame> frame;
+  std::optional<leader::LeaderTwin> twin;
+  try {
+    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    twin.emplace(setup);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("set-up rejected: {}", e.what());
+    return kBadInput;
+  }
+
+  dds::ParticipantOptions participant_options;
+  participant_options.domain_id = domain;
+  participant_options.profiles_file = profiles;
+  participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  std::string profiles_file;
+  try {
+    profiles_file = dds::resolve_profiles_file(participant_options);
+  } catch (const dds::DdsError& e) {
+    spdlog::error("dds start failed: {}", e.what());
+    return kBadInput;
+  }
+
+  const std::int64_t period_ns = std::llround(1e9 / rate_hz);
+  const std::int64_t end_ns =
+      duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
+  spdlog::info(
+      "start config={} scenario={} overrides={} domain={} profiles={} participant_profile={} "
+      "time_scale={} rate_hz={} period_ns={} duration_s={} plant_rate_hz={} mmsi={} name=\"{}\" "
+      "call_sign=\"{}\" origin_lat_deg={} origin_lon_deg={} position_topic={} static_topic={} "
+      "log_level={}",
+      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file,
+      participant_options.profile, time_scale, rate_hz, period_ns,
+      duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
+      name, call_sign, origin_lat_deg, origin_lon_deg, kPositionTopic, kStaticTopic, log_level);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  Counts counts;
+  std::string stop_reason = "duration";
+  double last_t_s = 0.0;
+  int code = kOk;
+  {
+    // ---- outputs (torn down by RAII at the end of this block) -------------------------------
+    std::optional<dds::Participant> participant;
+    std::optional<PositionWriter> position_out;
+    std::optional<StaticWriter> static_out;
+    try {
+      participant.emplace(participant_options);
+      position_out.emplace(*participant, kPositionTopic, "position_report_writer");
+      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer");
+    } catch (const dds::DdsError& e) {
+      spdlog::error("dds start failed: {}", e.what());
+      return kBadInput;
+    }
+
+    dds::ScaledClock clock(time_scale, std::chrono::system_clock::now());
+    const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
+    // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
+    // handler only counts and this thread acts). Stops and joins when the block ends.
+    std::jthread watcher([&clock](std::stop_token stop) {
+      while (!stop.stop_requested()) {
+        if (g_signals.load() > 0) {
+          clock.stop();
+          return;
+        }
+        std::this_thread::sleep_for(kWatchPeriod);
+      }
+    });
+
+    const ais::StaticVoyageData voyage = leader::static_voyage_data(ship, 0, epoch_unix_ns);
+    if (static_out->write(dds::to_dds(voyage))) {
+      ++counts.static_sent;
+    } else {
+      ++counts.write_failed;
+      spdlog::warn("write failed topic={} sequence_number=0", kStaticTopic);
+    }
+
+    bool in_reject_burst = false, in_write_burst = false;
+    std::int64_t next_status_ns = kStatusPeriodNs;
+    for (std::int64_t k = 0;; ++k) {
+      const std::int64_t t_ns = k * period_ns;
+      if (t_ns > end_ns) break;
+      const double t_s = static_cast<double>(t_ns) * 1e-9;
+      // Integrate first, then wait for the report time, so the sample leaves on time.
+      const model::VesselState x = twin->state_at(t_s);
+      if (!x.eta_n.allFinite() || !x.nu_b.allFinite()) {
+        spdlog::error("leader state became non-finite t_s={} sequence_number={}", t_s, k);
+        code = kNonFinite;
+        stop_reason = "non_finite";
+        break;
+      }
+      if (g_signals.load() > 0 || !clock.sleep_until_scenario(t_ns)) {
+        stop_reason = "signal";
+        break;
+      }
+      last_t_s = t_s;
+      const auto seq = static_cast<std::uint64_t>(k);
+      const ais::Result<ais::PositionReport> report =
+          ais::encode(leader::position_fix(x, *frame, mmsi, seq, epoch_unix_ns + t_ns));
+      const ais::Validation valid =
+          report ? ais::validate(report.value()) : ais::Validation(report.error());
+      if (!valid) {
+        ++counts.reports_rejected;
+        if (!in_reject_burst) {
+          spdlog::error("report rejected t_s={} sequence_number={} error=\"{}\" (not sent)", t_s, k,
+                        valid.error().message());
+        }
+        in_reject_burst = true;
+      } else {
+        if (in_reject_burst) spdlog::info("reports valid again t_s={}", t_s);
+        in_reject_burst = false;
+        if (position_out->write(dds::to_dds(report.value()))) {
+          ++counts.reports_sent;
+          in_write_burst = false;
+        } else {
+          ++counts.write_failed;
+          if (!in_write_burst) {
+            spdlog::warn("write failed topic={} t_s={} sequence_number={}", kPositionTopic, t_s, k);
+          }
+          in_write_burst = true;
+        }
+      }
+      if (t_ns >= next_status_ns) {
+        next_status_ns += kStatusPeriodNs;
+        const Eigen::Vector3d eta_dot_n = x.eta_dot_n();
+        spdlog::info(
+            "status t_s={:.1f} reports_sent={} reports_rejected={} write_failed={} "
+            "readers_matched={} north_m={:.3f} east_m={:.3f} heading_deg={:.2f} "
+            "speed_mps={:.4f}",
+            t_s, counts.reports_sent, counts.reports_rejected, counts.write_failed,
+            position_out->stats().matched.load(), x.eta_n.x(), x.eta_n.y(),
+            ais::ned_rad_to_compass_deg(x.eta_n.z()), eta_dot_n.head<2>().norm());
+      }
+    }
+  }
+  spdlog::info(
+      "stopped reason={} t_s={:.3f} reports_sent={} reports_rejected={} write_failed={} "
+      "static_sent={} signals={}",
+      stop_reason, last_t_s, counts.reports_sent, counts.reports_rejected, counts.write_failed,
+      counts.static_sent, g_signals.load());
+  return code;
+}
+
+}  // namespace alongside
+
+int main(int argc, char** argv) { return alongside::run_leader(argc, argv); }
