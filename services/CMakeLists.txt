@@ -1,2 +1,4 @@
 add_subdirectory(sim)
 add_subdirectory(leader)
+add_subdirectory(follower)
+add_subdirectory(vessel)

@@ -11,6 +11,7 @@
 //   alongside-leader [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
 //                    [--time-scale X] [--rate-hz HZ] [--duration-s S] [--mmsi N] [--name S]
 //                    [--call-sign S] [--origin-lat-deg D] [--origin-lon-deg D] [--log-level L]
+//                    [--epoch-unix-ns NS]
 //
 // A thin shell (style.md): config -> LeaderTwin (services/leader/leader_core.h, the same plant
 // and autopilot as sim::run) -> position_fix() -> ais::encode / validate -> DDS. Report k is
@@ -135,6 +136,7 @@ int run_leader(int argc, char** argv) {
   double origin_lat_deg = kDefaultOriginLatDeg;
   double origin_lon_deg = kDefaultOriginLonDeg;
   std::optional<double> duration_opt;
+  std::optional<std::int64_t> epoch_opt;
   std::string log_level = "info";
 
   app.add_option("--config", scenario_arg,
@@ -161,6 +163,10 @@ int run_leader(int argc, char** argv) {
   app.add_option("--duration-s", duration_opt,
                  "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
                  "until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--epoch-unix-ns", epoch_opt,
+                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
+                 "fleet so all processes agree on scenario time (default: now at start)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--mmsi", mmsi, "The leader's MMSI, 9 digits (default: a fictitious test MMSI)")
       ->check(CLI::Range(100'000'000U, 999'999'999U))
@@ -274,7 +280,12 @@ int run_leader(int argc, char** argv) {
       return kBadInput;
     }
 
-    dds::ScaledClock clock(time_scale, std::chrono::system_clock::now());
+    const std::chrono::system_clock::time_point epoch =
+        epoch_opt ? std::chrono::system_clock::time_point(
+                        std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                            std::chrono::nanoseconds(*epoch_opt)))
+                  : std::chrono::system_clock::now();
+    dds::ScaledClock clock(time_scale, epoch);
     const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.

@@ -15,3 +15,27 @@ target_compile_definitions(leader_process_test PRIVATE
   ALONGSIDE_LEADER_BIN="$<TARGET_FILE:alongside-leader>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(leader_process_test alongside-leader)
+
+# alongside-vessel: the real process on a test-unique domain, driven by a real ThrustCommand
+# writer and heard by a real OwnShipState reader.
+alongside_add_gtest(vessel_process_test
+  SOURCES vessel_process_test.cc
+  LIBS alongside::config alongside::ais alongside::dds alongside::dds_runtime
+    alongside::scaled_clock
+  LABELS integration)
+target_compile_definitions(vessel_process_test PRIVATE
+  ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(vessel_process_test alongside-vessel)
+
+# alongside-follower: the real process on a test-unique domain; the test plays the leader and
+# the vessel with real DDS writers and hears ThrustCommand / CoordinationStatus.
+alongside_add_gtest(follower_process_test
+  SOURCES follower_process_test.cc
+  LIBS alongside::config alongside::ais alongside::dds alongside::dds_runtime
+    alongside::scaled_clock
+  LABELS integration)
+target_compile_definitions(follower_process_test PRIVATE
+  ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(follower_process_test alongside-follower)

@@ -1,0 +1,612 @@
+// alongside-follower: the supply vessel's coordination computer. Runs the scenario's scheme
+// (sim::make_coordination_law, the one the simulator tests) at a fixed control rate on the
+// leader's AIS reports and its own ship's sensors, over Fast DDS:
+//
+//   in   alongside/position_report     PositionReport of the leader, position_report_reader
+//   in   alongside/own_ship_state      OwnShipState of the own vessel, own_ship_state_reader
+//   in   alongside/station_setpoint    StationSetpoint for the own vessel, station_setpoint_reader
+//   out  alongside/thrust_command      ThrustCommand at the control rate, thrust_command_writer
+//   out  alongside/coordination_status CoordinationStatus at --status-rate-hz,
+//                                      coordination_status_writer
+//
+//   alongside-follower [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
+//                      [--time-scale X] [--epoch-unix-ns NS] [--rate-hz HZ] [--leader-mmsi N]
+//                      [--vessel-mmsi N] [--origin-lat-deg D] [--origin-lon-deg D]
+//                      [--status-rate-hz HZ] [--duration-s S] [--log-level L]
+//
+// A thin shell (style.md): every sample goes through follower::SampleGate
+// (services/follower/follower_core.h: validate, decode to SI / NED in the LocalNedFrame, MMSI,
+// duplicates and order); a rejected one is counted by reason and logged once per burst, and
+// never reaches the scheme. Control step k runs at scenario time t_k = k / rate_hz on the
+// ScaledClock: the newest own-ship fix and, if one came since the last step, the newest leader
+// report, go to CoordinationLaw::step(); the body-frame thrust goes out as ThrustCommand k
+// (source_time_ns = epoch + t_k, valid for kCommandValidPeriods = 3 control periods). No
+// command before both a leader report and an own-ship state (state feedback: with body
+// velocity) arrived, and none in safe mode (newest report older than kSafeAfterS = 10 s).
+//
+// Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
+// line or scenario, or DDS failed at start (the message names what); 2 the scheme failed
+// (non-finite input or output; never expected).
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/ais/local_ned_frame.h"
+#include "common/ais/messages.h"
+#include "common/config/scenario_loader.h"
+#include "common/dds/adapter.h"
+#include "common/dds/runtime.h"
+#include "common/dds/scaled_clock.h"
+#include "common/sim/scenario_setup.h"
+#include "common/sim/simulation.h"
+#include "idl/alongside.h"
+#include "idl/alongsidePubSubTypes.h"
+#include "services/follower/follower_core.h"
+
+#ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
+#define ALONGSIDE_DEFAULT_PROFILES_FILE ""
+#endif
+
+namespace alongside {
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kBadInput = 1;
+constexpr int kSchemeFailed = 2;
+
+constexpr const char* kPositionTopic = "alongside/position_report";
+constexpr const char* kOwnStateTopic = "alongside/own_ship_state";
+constexpr const char* kSetpointTopic = "alongside/station_setpoint";
+constexpr const char* kCommandTopic = "alongside/thrust_command";
+constexpr const char* kStatusTopic = "alongside/coordination_status";
+
+/// Defaults: the leader's (services/leader/main.cc) and the vessel's fictitious test MMSIs, and
+/// the leader's NED origin off Trondheim.
+constexpr std::uint32_t kDefaultLeaderMmsi = 257'000'001;
+constexpr std::uint32_t kDefaultVesselMmsi = 257'000'002;
+constexpr double kDefaultOriginLatDeg = 63.45;
+constexpr double kDefaultOriginLonDeg = 10.38;
+/// Scenario seconds between status log lines.
+constexpr std::int64_t kLogPeriodNs = 10'000'000'000;
+/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
+constexpr std::chrono::milliseconds kWatchPeriod{20};
+
+using PositionReader = dds::Reader<dds::PositionReport, dds::PositionReportPubSubType>;
+using OwnStateReader = dds::Reader<dds::OwnShipState, dds::OwnShipStatePubSubType>;
+using SetpointReader = dds::Reader<dds::StationSetpoint, dds::StationSetpointPubSubType>;
+using CommandWriter = dds::Writer<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
+using StatusWriter = dds::Writer<dds::CoordinationStatus, dds::CoordinationStatusPubSubType>;
+
+// SIGINT/SIGTERM received so far; the handler does nothing else.
+std::atomic<int> g_signals{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
+extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
+
+/// Positive, finite and at most `max`.
+CLI::Validator positive_up_to(double max, const std::string& name) {
+  return CLI::Validator(
+      [max](std::string& in) -> std::string {
+        double v = 0.0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(in, &used);
+          if (used != in.size()) return "not a number: " + in;
+        } catch (const std::exception&) {
+          return "not a number: " + in;
+        }
+        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
+          return "must be in (0, " + std::to_string(max) + "], got " + in;
+        }
+        return {};
+      },
+      "(0, " + std::to_string(max) + "]", name);
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
+  return out.empty() ? "none" : out;
+}
+
+std::string counts_kv(const std::string& prefix, const follower::StreamCounts& c) {
+  std::string out = prefix + "_accepted=" + std::to_string(c.accepted) + " " + prefix +
+                    "_lost=" + std::to_string(c.lost);
+  for (std::size_t i = 0; i < follower::kRejectCount; ++i) {
+    out += " " + prefix + "_" +
+           std::string(follower::reject_name(static_cast<follower::Reject>(i))) + "=" +
+           std::to_string(c.rejected[i]);
+  }
+  return out;
+}
+
+/// What the DDS listener threads hand to the control loop, under one mutex.
+struct Inbox {
+  std::mutex mutex;
+  follower::SampleGate gate;
+  follower::SetpointGate setpoints;
+  follower::LinkTracker link;
+  std::optional<follower::LeaderFix> newest_leader;  ///< newest accepted
+  std::optional<follower::LeaderFix> fresh_leader;   ///< accepted, not yet used by a step
+  std::optional<follower::OwnFix> own;
+  std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> pending_setpoints;
+  bool leader_burst = false, own_burst = false, setpoint_burst = false;
+
+  Inbox(const ais::LocalNedFrame& frame, follower::Identity ids)
+      : gate(frame, ids), setpoints(ids) {}
+};
+
+/// Logs a rejection once per burst (a run of rejections on one stream); unexpected MMSIs and
+/// own-vessel reports are not bursts of bad data and are logged at their first sample only.
+template <typename V>
+void log_reject(const char* topic, const V& verdict, std::uint32_t mmsi, std::uint64_t seq,
+                bool& burst, const follower::StreamCounts& counts) {
+  const follower::Reject r = *verdict.reason;
+  if (r == follower::Reject::kOwnVessel || r == follower::Reject::kOtherVessel) return;
+  if (r == follower::Reject::kUnexpectedMmsi) {
+    if (counts.of(r) == 1) {
+      spdlog::warn("sample from unexpected mmsi topic={} mmsi={} (counted, dropped)", topic, mmsi);
+    }
+    return;
+  }
+  if (!burst) {
+    spdlog::warn("sample dropped topic={} reason={} mmsi={} sequence_number={} detail=\"{}\"",
+                 topic, follower::reject_name(r), mmsi, seq, verdict.detail);
+  }
+  burst = true;
+}
+
+}  // namespace
+
+int run_follower(int argc, char** argv) {
+  CLI::App app{
+      "alongside-follower: runs the scenario's coordination scheme at a fixed control rate on "
+      "the leader's PositionReports (alongside/position_report) and the own vessel's "
+      "OwnShipState (alongside/own_ship_state), takes StationSetpoints "
+      "(alongside/station_setpoint), and publishes ThrustCommand (alongside/thrust_command) and "
+      "CoordinationStatus (alongside/coordination_status) over Fast DDS."};
+  std::string scenario_arg = "t5.1";
+  std::vector<std::string> overrides;
+  int domain = 0;
+  std::string profiles;
+  double time_scale = 1.0;
+  std::optional<std::int64_t> epoch_opt;
+  std::optional<double> rate_opt;
+  std::uint32_t leader_mmsi = kDefaultLeaderMmsi;
+  std::uint32_t vessel_mmsi = kDefaultVesselMmsi;
+  double origin_lat_deg = kDefaultOriginLatDeg;
+  double origin_lon_deg = kDefaultOriginLonDeg;
+  double status_rate_hz = 5.0;
+  std::optional<double> duration_opt;
+  std::string log_level = "info";
+
+  app.add_option("--config", scenario_arg,
+                 "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
+                     ") or a .pbtxt/.json file, as for alongside-sim; coordination, reference, "
+                     "follower model and control rate are used")
+      ->capture_default_str();
+  app.add_option("--set", overrides,
+                 "Override one scenario field, e.g. --set reference.distance_m=2 (repeatable; "
+                 "see alongside-sim --help-config)");
+  app.add_option("--domain", domain, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--profiles", profiles,
+                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
+                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
+  app.add_option("--time-scale", time_scale,
+                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
+                 "faster than real time)")
+      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
+      ->capture_default_str();
+  app.add_option("--epoch-unix-ns", epoch_opt,
+                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
+                 "fleet (default: now)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--rate-hz", rate_opt,
+                 "Control rate, per scenario second (default: the scenario's control_rate_hz)")
+      ->check(positive_up_to(1000.0, "RATE"));
+  app.add_option("--leader-mmsi", leader_mmsi, "The leader's MMSI, 9 digits")
+      ->check(CLI::Range(100'000'000U, 999'999'999U))
+      ->capture_default_str();
+  app.add_option("--vessel-mmsi", vessel_mmsi, "The own (supply) vessel's MMSI, 9 digits")
+      ->check(CLI::Range(100'000'000U, 999'999'999U))
+      ->capture_default_str();
+  app.add_option("--origin-lat-deg", origin_lat_deg,
+                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
+                 "(default: off Trondheim, as alongside-leader)")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  app.add_option("--origin-lon-deg", origin_lon_deg,
+                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
+      ->check(CLI::Range(-180.0, 180.0))
+      ->capture_default_str();
+  app.add_option("--status-rate-hz", status_rate_hz, "CoordinationStatus rate, per scenario second")
+      ->check(positive_up_to(1000.0, "RATE"))
+      ->capture_default_str();
+  app.add_option("--duration-s", duration_opt,
+                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
+                 "until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kBadInput;
+  }
+
+  auto logger = spdlog::stderr_color_mt("alongside-follower");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  // ---- config ------------------------------------------------------------------------------
+  sim::SimulationSetup setup;
+  try {
+    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
+  } catch (const config::ConfigError& e) {
+    spdlog::error("scenario rejected: {}", e.what());
+    return kBadInput;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
+    return kBadInput;
+  }
+  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
+  if (setup.manipulator) {
+    spdlog::error("scenario {} rejected: a manipulator scenario has no vessels", setup.scenario_id);
+    return kBadInput;
+  }
+  if (leader_mmsi == vessel_mmsi) {
+    spdlog::error("identity rejected: --leader-mmsi and --vessel-mmsi are both {}", leader_mmsi);
+    return kBadInput;
+  }
+  const double rate_hz = rate_opt.value_or(setup.control_rate_hz);
+  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const follower::Identity ids{leader_mmsi, vessel_mmsi};
+  const auto follower_id = static_cast<std::uint32_t>(::getpid());
+  std::optional<ais::LocalNedFrame> frame;
+  std::unique_ptr<control::CoordinationLaw> law;
+  try {
+    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    law = sim::make_coordination_law(setup);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("set-up rejected: {}", e.what());
+    return kBadInput;
+  }
+
+  dds::ParticipantOptions participant_options;
+  participant_options.domain_id = domain;
+  participant_options.profiles_file = profiles;
+  participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  std::string profiles_file;
+  try {
+    profiles_file = dds::resolve_profiles_file(participant_options);
+  } catch (const dds::DdsError& e) {
+    spdlog::error("dds start failed: {}", e.what());
+    return kBadInput;
+  }
+
+  const std::int64_t period_ns = std::llround(1e9 / rate_hz);
+  const double dt_s = static_cast<double>(period_ns) * 1e-9;
+  const std::int64_t status_period_ns = std::llround(1e9 / status_rate_hz);
+  const std::int64_t end_ns =
+      duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
+  spdlog::info(
+      "start config={} scenario={} overrides={} domain={} profiles={} time_scale={} "
+      "epoch_unix_ns={} rate_hz={} period_ns={} status_rate_hz={} duration_s={} scheme={} "
+      "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
+      "origin_lon_deg={} command_valid_ns={} log_level={}",
+      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file, time_scale,
+      epoch_opt ? std::to_string(*epoch_opt) : "now", rate_hz, period_ns, status_rate_hz,
+      duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", law->scheme(),
+      law->feedback(), leader_mmsi, vessel_mmsi, follower_id, origin_lat_deg, origin_lon_deg,
+      follower::kCommandValidPeriods * period_ns, log_level);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  Inbox inbox(*frame, ids);
+  std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0, steps = 0;
+  std::uint64_t setpoints_applied = 0, setpoints_refused = 0;
+  std::string stop_reason = "duration";
+  double last_t_s = 0.0;
+  int code = kOk;
+  {
+    // ---- endpoints (torn down by RAII at the end of this block) ------------------------------
+    std::optional<dds::Participant> participant;
+    std::optional<CommandWriter> command_out;
+    std::optional<StatusWriter> status_out;
+    std::optional<PositionReader> position_in;
+    std::optional<OwnStateReader> own_in;
+    std::optional<SetpointReader> setpoint_in;
+    try {
+      participant.emplace(participant_options);
+      command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
+      status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
+      position_in.emplace(*participant, kPositionTopic, "position_report_reader",
+                          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
+                            const ais::PositionReport plain = dds::to_plain(msg);
+                            std::lock_guard<std::mutex> lock(inbox.mutex);
+                            const follower::Verdict<follower::LeaderFix> v =
+                                inbox.gate.accept(plain);
+                            if (v) {
+                              if (inbox.leader_burst)
+                                spdlog::info("{} samples valid again", kPositionTopic);
+                              inbox.leader_burst = false;
+                              inbox.newest_leader = v.value;
+                              inbox.fresh_leader = v.value;
+                              inbox.link.on_report(v.value->source_time_ns);
+                            } else {
+                              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
+                                         inbox.leader_burst, inbox.gate.leader_counts());
+                            }
+                          }));
+      own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader",
+                     OwnStateReader::Callback([&inbox](const dds::OwnShipState& msg) {
+                       const ais::OwnShipState plain = dds::to_plain(msg);
+                       std::lock_guard<std::mutex> lock(inbox.mutex);
+                       const follower::Verdict<follower::OwnFix> v = inbox.gate.accept(plain);
+                       if (v) {
+                         if (inbox.own_burst) {
+                           spdlog::info("{} samples valid again", kOwnStateTopic);
+                         }
+                         inbox.own_burst = false;
+                         inbox.own = v.value;
+                       } else {
+                         log_reject(kOwnStateTopic, v, plain.position.mmsi,
+                                    plain.position.sequence_number, inbox.own_burst,
+                                    inbox.gate.own_counts());
+                       }
+                     }));
+      setpoint_in.emplace(
+          *participant, kSetpointTopic, "station_setpoint_reader",
+          SetpointReader::Callback([&inbox](const dds::StationSetpoint& msg) {
+            const ais::StationSetpoint plain = dds::to_plain(msg);
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            const follower::Verdict<control::ReferenceOffset> v = inbox.setpoints.accept(plain);
+            if (v) {
+              inbox.setpoint_burst = false;
+              inbox.pending_setpoints.emplace_back(plain, *v.value);
+            } else {
+              log_reject(kSetpointTopic, v, plain.vessel_mmsi, plain.sequence_number,
+                         inbox.setpoint_burst, inbox.setpoints.counts());
+            }
+          }));
+    } catch (const dds::DdsError& e) {
+      spdlog::error("dds start failed: {}", e.what());
+      return kBadInput;
+    }
+
+    // Default epoch: now, once DDS is up, so step 0 is not already late.
+    const std::int64_t epoch_unix_ns =
+        epoch_opt.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count());
+    spdlog::info("clock epoch_unix_ns={} time_scale={}", epoch_unix_ns, time_scale);
+    dds::ScaledClock clock(time_scale,
+                           std::chrono::system_clock::time_point(
+                               std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                   std::chrono::nanoseconds(epoch_unix_ns))));
+    // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
+    // handler only counts and this thread acts). Stops and joins when the block ends.
+    std::jthread watcher([&clock](std::stop_token stop) {
+      while (!stop.stop_requested()) {
+        if (g_signals.load() > 0) {
+          clock.stop();
+          return;
+        }
+        std::this_thread::sleep_for(kWatchPeriod);
+      }
+    });
+
+    std::optional<control::CoordinationCommand> last_command;
+    std::array<bool, 3> last_saturated{};
+    ais::CoordinationMode mode = ais::CoordinationMode::kWaiting;
+    follower::Waiting waiting = follower::Waiting::kNone;
+    bool write_burst = false;
+    std::uint64_t status_seq = 0;
+    // A late start on a shared epoch joins the control grid where it is now.
+    const std::int64_t now0 = clock.now_ns();
+    const std::int64_t k0 = now0 > 0 ? (now0 + period_ns - 1) / period_ns : 0;
+    std::int64_t next_status_ns = k0 * period_ns;
+    std::int64_t next_log_ns = k0 * period_ns + kLogPeriodNs;
+    for (std::int64_t k = k0;; ++k) {
+      const std::int64_t t_ns = k * period_ns;
+      if (t_ns > end_ns) break;
+      if (g_signals.load() > 0 || !clock.sleep_until_scenario(t_ns)) {
+        stop_reason = "signal";
+        break;
+      }
+      const double t_s = static_cast<double>(t_ns) * 1e-9;
+      last_t_s = t_s;
+      const std::int64_t now_unix_ns = epoch_unix_ns + t_ns;
+
+      // ---- take what arrived -----------------------------------------------------------------
+      follower::Assembly assembly;
+      std::optional<follower::LeaderFix> newest_leader;
+      std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> setpoints;
+      {
+        std::lock_guard<std::mutex> lock(inbox.mutex);
+        assembly = follower::assemble(t_s, inbox.fresh_leader, inbox.newest_leader.has_value(),
+                                      inbox.own, setup.feedback);
+        if (assembly.measurements) inbox.fresh_leader.reset();
+        newest_leader = inbox.newest_leader;
+        setpoints.swap(inbox.pending_setpoints);
+      }
+      for (const auto& [msg, offset] : setpoints) {
+        if (msg.scheme != ais::Scheme::kUnspecified &&
+            msg.scheme != follower::to_ais(setup.scheme)) {
+          ++setpoints_refused;
+          spdlog::warn(
+              "setpoint refused sequence_number={} reason=\"scheme change at run time is "
+              "not supported\"",
+              msg.sequence_number);
+          continue;
+        }
+        if (msg.feedback != ais::Feedback::kUnspecified &&
+            msg.feedback != follower::to_ais(setup.feedback)) {
+          ++setpoints_refused;
+          spdlog::warn(
+              "setpoint refused sequence_number={} reason=\"feedback change at run time "
+              "is not supported\"",
+              msg.sequence_number);
+          continue;
+        }
+        try {
+          law->set_reference(offset);
+          ++setpoints_applied;
+          spdlog::info(
+              "setpoint applied sequence_number={} distance_m={} bearing_rad={} "
+              "heading_offset_rad={}",
+              msg.sequence_number, offset.distance_m, offset.bearing_rad,
+              offset.heading_offset_rad);
+        } catch (const std::invalid_argument& e) {
+          ++setpoints_refused;
+          spdlog::warn("setpoint refused sequence_number={} reason=\"{}\"", msg.sequence_number,
+                       e.what());
+        }
+      }
+
+      // ---- step ------------------------------------------------------------------------------
+      const double report_age_s =
+          newest_leader ? static_cast<double>(now_unix_ns - newest_leader->source_time_ns) * 1e-9
+                        : 0.0;
+      if (!assembly.measurements) {
+        if (assembly.waiting != waiting) {
+          spdlog::info("waiting for={} t_s={:.3f} (no commands)",
+                       follower::waiting_name(assembly.waiting), t_s);
+        }
+        waiting = assembly.waiting;
+      } else {
+        if (waiting != follower::Waiting::kNone) {
+          spdlog::info("coordinating t_s={:.3f} (inputs complete)", t_s);
+        }
+        waiting = follower::Waiting::kNone;
+        try {
+          last_command = law->step(*assembly.measurements, dt_s);
+        } catch (const std::invalid_argument& e) {
+          spdlog::error("scheme step failed t_s={} error=\"{}\"", t_s, e.what());
+          code = kSchemeFailed;
+          stop_reason = "scheme_failed";
+          break;
+        }
+        if (!last_command->tau_b.allFinite()) {
+          spdlog::error("scheme output non-finite t_s={}", t_s);
+          code = kSchemeFailed;
+          stop_reason = "non_finite";
+          break;
+        }
+        ++steps;
+        last_saturated = follower::saturation(last_command->tau_b, setup.follower_thrust_limits);
+        {
+          std::lock_guard<std::mutex> lock(inbox.mutex);
+          inbox.link.on_step(last_saturated[0] || last_saturated[1] || last_saturated[2]);
+        }
+      }
+      const ais::CoordinationMode new_mode = follower::mode_for(
+          last_command.has_value() && waiting == follower::Waiting::kNone, report_age_s);
+      if (new_mode != mode) {
+        if (new_mode == ais::CoordinationMode::kSafe) {
+          spdlog::warn("safe mode t_s={:.3f} report_age_s={:.3f} (commands stopped)", t_s,
+                       report_age_s);
+        } else {
+          spdlog::info("mode={} t_s={:.3f} report_age_s={:.3f}", static_cast<int>(new_mode), t_s,
+                       report_age_s);
+        }
+        mode = new_mode;
+      }
+      if (assembly.measurements && mode != ais::CoordinationMode::kSafe) {
+        const ais::ThrustCommand cmd =
+            follower::make_command(ids, follower_id, static_cast<std::uint64_t>(k), now_unix_ns,
+                                   period_ns, last_command->tau_b);
+        if (command_out->write(dds::to_dds(cmd))) {
+          ++commands_sent;
+          write_burst = false;
+        } else {
+          ++write_failed;
+          if (!write_burst) {
+            spdlog::warn("write failed topic={} t_s={} sequence_number={}", kCommandTopic, t_s, k);
+          }
+          write_burst = true;
+        }
+      }
+
+      // ---- status ----------------------------------------------------------------------------
+      if (t_ns >= next_status_ns) {
+        next_status_ns += status_period_ns;
+        follower::StatusInput in;
+        in.ids = ids;
+        in.follower_id = follower_id;
+        in.sequence_number = status_seq++;
+        in.source_time_ns = now_unix_ns;
+        in.mode = mode;
+        in.scheme = setup.scheme;
+        in.feedback = setup.feedback;
+        in.command = last_command;
+        in.newest_leader = newest_leader;
+        in.offset = law->front_end().reference();
+        in.saturated = last_saturated;
+        ais::CoordinationStatus status;
+        {
+          std::lock_guard<std::mutex> lock(inbox.mutex);
+          in.own = inbox.own;
+          in.leader_counts = &inbox.gate.leader_counts();
+          in.report_rate_hz = inbox.link.report_rate_hz();
+          in.saturation_fraction = inbox.link.saturation_fraction();
+          status = follower::make_status(in);
+        }
+        if (status_out->write(dds::to_dds(status))) {
+          ++status_sent;
+        } else {
+          ++write_failed;
+        }
+        if (t_ns >= next_log_ns) {
+          next_log_ns += kLogPeriodNs;
+          spdlog::info(
+              "status t_s={:.1f} mode={} commands_sent={} write_failed={} readers_matched={} "
+              "along_error_m={:.4f} across_error_m={:.4f} heading_error_rad={:.4f} "
+              "report_age_s={:.3f} report_rate_hz={:.2f} reports_received={} "
+              "reports_rejected={} reports_lost={} setpoints_applied={} setpoints_refused={}",
+              t_s, static_cast<int>(mode), commands_sent, write_failed,
+              command_out->stats().matched.load(), status.along_error_m, status.across_error_m,
+              status.heading_error_rad, status.report_age_s, status.report_rate_hz,
+              status.reports_received, status.reports_rejected, status.reports_lost,
+              setpoints_applied, setpoints_refused);
+        }
+      }
+    }
+  }
+  // The readers are gone: nothing touches the inbox any more.
+  spdlog::info(
+      "stopped reason={} t_s={:.3f} steps={} commands_sent={} status_sent={} write_failed={} "
+      "{} {} setpoints_accepted={} setpoints_invalid={} setpoints_other_vessel={} "
+      "setpoints_applied={} setpoints_refused={} signals={}",
+      stop_reason, last_t_s, steps, commands_sent, status_sent, write_failed,
+      counts_kv("reports", inbox.gate.leader_counts()),
+      counts_kv("own_states", inbox.gate.own_counts()), inbox.setpoints.counts().accepted,
+      inbox.setpoints.counts().of(follower::Reject::kInvalid),
+      inbox.setpoints.counts().of(follower::Reject::kOtherVessel), setpoints_applied,
+      setpoints_refused, g_signals.load());
+  return code;
+}
+
+}  // namespace alongside
+
+int main(int argc, char** argv) { return alongside::run_follower(argc, argv); }

@@ -1,0 +1,477 @@
+// alongside-vessel: simulates the supply vessel (the follower's ship) under the ThrustCommands
+// it receives and publishes what its own sensors measure, over Fast DDS:
+//
+//   alongside/thrust_command      ThrustCommand in, profile thrust_command_reader (reliable,
+//                                 keep last, deadline). Only commands for --mmsi, finite,
+//                                 newer than the newest applied and inside their validity
+//                                 window are applied (services/vessel/vessel_core.h); the
+//                                 others are counted and logged once per burst.
+//   alongside/own_ship_state      OwnShipState at --rate-hz, profile own_ship_state_writer
+//   alongside/static_voyage_data  StaticVoyageData (message 5) once at start, profile
+//                                 static_voyage_data_writer (transient local)
+//
+//   alongside-vessel [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
+//                    [--time-scale X] [--rate-hz HZ] [--duration-s S] [--mmsi N] [--name S]
+//                    [--call-sign S] [--origin-lat-deg D] [--origin-lon-deg D]
+//                    [--command-timeout-s S] [--epoch-unix-ns NS] [--log-level L]
+//
+// A thin shell (style.md): config -> VesselTwin (the follower part of the scenario: model,
+// initial state, thrust limits, current and force bias, integrated as sim::run integrates its
+// follower) -> own_ship_fix() -> ais::encode / validate -> DDS. State k is the plant at
+// scenario time t_k = k / rate_hz, stamped source_time_ns = epoch + t_k, sequence_number k.
+// The loop waits for t_k first and integrates up to it afterwards, so every command that
+// arrived by then acts on the plant steps up to t_k (up to one state period of latency).
+//
+// Stale commands: no fresh command for --command-timeout-s scenario seconds (or the command's
+// validity window over, or none yet): zero thrust; a warn "alarm commands stale" once per
+// burst; and every OwnShipState carries navigation_status 2 (not under command) instead of 0
+// (under way using engine) while it lasts. OwnShipState has no alarm field; the IDL is
+// unchanged.
+//
+// Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
+// line, scenario or identity, or DDS failed at start (the message names what); 2 the vessel's
+// state became non-finite.
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/ais/local_ned_frame.h"
+#include "common/ais/position_fix.h"
+#include "common/ais/units.h"
+#include "common/ais/validate.h"
+#include "common/config/scenario_loader.h"
+#include "common/dds/adapter.h"
+#include "common/dds/runtime.h"
+#include "common/dds/scaled_clock.h"
+#include "common/sim/scenario_setup.h"
+#include "idl/alongside.h"
+#include "idl/alongsidePubSubTypes.h"
+#include "services/vessel/vessel_core.h"
+
+#ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
+#define ALONGSIDE_DEFAULT_PROFILES_FILE ""
+#endif
+
+namespace alongside {
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kBadInput = 1;
+constexpr int kNonFinite = 2;
+
+constexpr const char* kCommandTopic = "alongside/thrust_command";
+constexpr const char* kStateTopic = "alongside/own_ship_state";
+constexpr const char* kStaticTopic = "alongside/static_voyage_data";
+
+/// Defaults. The MMSI is fictitious (Norwegian MID 257), for simulation and tests only; the
+/// leader's default is 257000001.
+constexpr std::uint32_t kDefaultMmsi = 257'000'002;
+/// The WGS84 origin of the local NED plane: Trondheimsfjorden, off Trondheim (as the leader).
+constexpr double kDefaultOriginLatDeg = 63.45;
+constexpr double kDefaultOriginLonDeg = 10.38;
+/// Scenario seconds between status lines.
+constexpr std::int64_t kStatusPeriodNs = 10'000'000'000;
+/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
+constexpr std::chrono::milliseconds kWatchPeriod{20};
+
+using CommandReader = dds::Reader<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
+using StateWriter = dds::Writer<dds::OwnShipState, dds::OwnShipStatePubSubType>;
+using StaticWriter = dds::Writer<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
+
+// SIGINT/SIGTERM received so far; the handler does nothing else.
+std::atomic<int> g_signals{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
+extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
+
+/// Positive, finite and at most `max`.
+CLI::Validator positive_up_to(double max, const std::string& name) {
+  return CLI::Validator(
+      [max](std::string& in) -> std::string {
+        double v = 0.0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(in, &used);
+          if (used != in.size()) return "not a number: " + in;
+        } catch (const std::exception&) {
+          return "not a number: " + in;
+        }
+        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
+          return "must be in (0, " + std::to_string(max) + "], got " + in;
+        }
+        return {};
+      },
+      "(0, " + std::to_string(max) + "]", name);
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
+  return out.empty() ? "none" : out;
+}
+
+/// What the loop did, for the status and final lines.
+struct Counts {
+  std::uint64_t states_sent = 0;
+  std::uint64_t states_rejected = 0;  ///< failed encode/validate (never expected)
+  std::uint64_t write_failed = 0;     ///< Fast DDS refused the sample
+  std::uint64_t static_sent = 0;
+  std::uint64_t stale_alarms = 0;  ///< fresh -> stale transitions (bursts)
+};
+
+/// The twin and what the command callback shares with the loop, under one mutex.
+struct Shared {
+  std::mutex mutex;
+  std::optional<vessel::VesselTwin> twin;
+  /// Per drop reason: inside a burst (logged once until a command is accepted again).
+  bool in_burst[6] = {false, false, false, false, false, false};
+};
+
+}  // namespace
+
+int run_vessel(int argc, char** argv) {
+  CLI::App app{
+      "alongside-vessel: simulates the supply vessel of a scenario under the ThrustCommands it "
+      "receives (topic alongside/thrust_command) and publishes its OwnShipState "
+      "(alongside/own_ship_state) and StaticVoyageData (alongside/static_voyage_data) over "
+      "Fast DDS."};
+  std::string scenario_arg = "t5.1";
+  std::vector<std::string> overrides;
+  int domain = 0;
+  std::string profiles;
+  double time_scale = 1.0;
+  double rate_hz = 50.0;
+  std::uint32_t mmsi = kDefaultMmsi;
+  std::string name = "ALONGSIDE SUPPLY";
+  std::string call_sign = "SUPPLY1";
+  double origin_lat_deg = kDefaultOriginLatDeg;
+  double origin_lon_deg = kDefaultOriginLonDeg;
+  double command_timeout_s = 0.5;
+  std::optional<double> duration_opt;
+  std::optional<std::int64_t> epoch_opt;
+  std::string log_level = "info";
+
+  app.add_option("--config", scenario_arg,
+                 "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
+                     ") or a .pbtxt/.json file, as for alongside-sim; the follower part is used "
+                     "(model, initial state, thrust limits, current, force bias)")
+      ->capture_default_str();
+  app.add_option("--set", overrides,
+                 "Override one scenario field, e.g. --set follower.initial_velocity.surge_m_s=0.1 "
+                 "(repeatable; see alongside-sim --help-config)");
+  app.add_option("--domain", domain, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--profiles", profiles,
+                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
+                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
+  app.add_option("--time-scale", time_scale,
+                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
+                 "faster than real time)")
+      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
+      ->capture_default_str();
+  app.add_option("--rate-hz", rate_hz, "OwnShipState rate, per scenario second")
+      ->check(positive_up_to(1000.0, "RATE"))
+      ->capture_default_str();
+  app.add_option("--duration-s", duration_opt,
+                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
+                 "until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--epoch-unix-ns", epoch_opt,
+                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
+                 "fleet so all processes agree on scenario time (default: now at start)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--mmsi", mmsi,
+                 "The vessel's MMSI, 9 digits; only ThrustCommands for it are applied (default: "
+                 "a fictitious test MMSI)")
+      ->check(CLI::Range(100'000'000U, 999'999'999U))
+      ->capture_default_str();
+  app.add_option("--name", name,
+                 "Ship name in StaticVoyageData: <= 20 characters of the AIS six-bit set "
+                 "(upper case, digits, space, punctuation)")
+      ->capture_default_str();
+  app.add_option("--call-sign", call_sign,
+                 "Call sign in StaticVoyageData: <= 7 characters of the AIS six-bit set")
+      ->capture_default_str();
+  app.add_option("--origin-lat-deg", origin_lat_deg,
+                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
+                 "(default: off Trondheim, as the leader)")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  app.add_option("--origin-lon-deg", origin_lon_deg,
+                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
+      ->check(CLI::Range(-180.0, 180.0))
+      ->capture_default_str();
+  app.add_option("--command-timeout-s", command_timeout_s,
+                 "Scenario seconds without a fresh ThrustCommand before zero thrust and the "
+                 "stale alarm")
+      ->check(positive_up_to(3600.0, "TIMEOUT"))
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kBadInput;
+  }
+
+  auto logger = spdlog::stderr_color_mt("alongside-vessel");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  // ---- config ------------------------------------------------------------------------------
+  sim::SimulationSetup setup;
+  try {
+    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
+  } catch (const config::ConfigError& e) {
+    spdlog::error("scenario rejected: {}", e.what());
+    return kBadInput;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
+    return kBadInput;
+  }
+  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
+  if (setup.manipulator) {
+    spdlog::error("scenario {} rejected: a manipulator scenario has no supply vessel",
+                  setup.scenario_id);
+    return kBadInput;
+  }
+  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const vessel::ShipIdentity ship{mmsi, name, call_sign};
+  if (const ais::Validation v = ais::validate(vessel::static_voyage_data(ship, 0, 0)); !v) {
+    spdlog::error("ship identity rejected: {}", v.error().message());
+    return kBadInput;
+  }
+  const auto start_wall = std::chrono::system_clock::now();
+  const std::int64_t epoch_unix_ns = epoch_opt.value_or(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(start_wall.time_since_epoch()).count());
+  const std::int64_t command_timeout_ns = std::llround(command_timeout_s * 1e9);
+  Shared shared;
+  std::optional<ais::LocalNedFrame> frame;
+  try {
+    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    shared.twin.emplace(setup, mmsi, epoch_unix_ns, command_timeout_ns);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("set-up rejected: {}", e.what());
+    return kBadInput;
+  }
+
+  dds::ParticipantOptions participant_options;
+  participant_options.domain_id = domain;
+  participant_options.profiles_file = profiles;
+  participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  std::string profiles_file;
+  try {
+    profiles_file = dds::resolve_profiles_file(participant_options);
+  } catch (const dds::DdsError& e) {
+    spdlog::error("dds start failed: {}", e.what());
+    return kBadInput;
+  }
+
+  const std::int64_t period_ns = std::llround(1e9 / rate_hz);
+  const std::int64_t end_ns =
+      duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
+  spdlog::info(
+      "start config={} scenario={} overrides={} domain={} profiles={} participant_profile={} "
+      "time_scale={} rate_hz={} period_ns={} duration_s={} plant_rate_hz={} mmsi={} name=\"{}\" "
+      "call_sign=\"{}\" origin_lat_deg={} origin_lon_deg={} command_timeout_s={} "
+      "epoch_unix_ns={} thrust_limits={} command_topic={} state_topic={} static_topic={} "
+      "log_level={}",
+      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file,
+      participant_options.profile, time_scale, rate_hz, period_ns,
+      duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
+      name, call_sign, origin_lat_deg, origin_lon_deg, command_timeout_s, epoch_unix_ns,
+      setup.follower_thrust_limits ? "enabled" : "disabled", kCommandTopic, kStateTopic,
+      kStaticTopic, log_level);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  Counts counts;
+  std::string stop_reason = "duration";
+  double last_t_s = 0.0;
+  int code = kOk;
+  std::optional<dds::ScaledClock> clock;
+  try {
+    clock.emplace(time_scale, std::chrono::system_clock::time_point(
+                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                      std::chrono::nanoseconds(epoch_unix_ns))));
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("clock rejected: {}", e.what());
+    return kBadInput;
+  }
+  {
+    // Judges every command on the Fast DDS listener thread, under the shared mutex.
+    auto on_command = [&shared, &clock](const dds::ThrustCommand& msg) {
+      const ais::ThrustCommand c = dds::to_plain(msg);
+      const std::int64_t now_ns = clock->now_ns();
+      std::lock_guard<std::mutex> lock(shared.mutex);
+      const vessel::CommandVerdict v = shared.twin->offer(c, now_ns);
+      if (v == vessel::CommandVerdict::kAccepted) {
+        for (bool& b : shared.in_burst) b = false;
+        return;
+      }
+      bool& in_burst = shared.in_burst[static_cast<int>(v)];
+      if (in_burst) return;
+      in_burst = true;
+      const vessel::CommandCounts& n = shared.twin->counts();
+      spdlog::warn(
+          "command dropped reason={} vessel_mmsi={} follower_id={} sequence_number={} "
+          "source_time_ns={} valid_for_ns={} now_t_s={:.3f} dropped_total={} (logged once per "
+          "burst)",
+          vessel::verdict_name(v), c.vessel_mmsi, c.follower_id, c.sequence_number,
+          c.source_time_ns, c.valid_for_ns, static_cast<double>(now_ns) * 1e-9, n.dropped());
+    };
+
+    // ---- DDS (torn down by RAII at the end of this block, before the clock) ----------------
+    std::optional<dds::Participant> participant;
+    std::optional<StateWriter> state_out;
+    std::optional<StaticWriter> static_out;
+    std::optional<CommandReader> command_in;
+    try {
+      participant.emplace(participant_options);
+      state_out.emplace(*participant, kStateTopic, "own_ship_state_writer");
+      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer");
+      command_in.emplace(*participant, kCommandTopic, "thrust_command_reader",
+                         CommandReader::Callback(on_command));
+    } catch (const dds::DdsError& e) {
+      spdlog::error("dds start failed: {}", e.what());
+      return kBadInput;
+    }
+
+    // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
+    // handler only counts and this thread acts). Stops and joins when the block ends.
+    std::jthread watcher([&clock](std::stop_token stop) {
+      while (!stop.stop_requested()) {
+        if (g_signals.load() > 0) {
+          clock->stop();
+          return;
+        }
+        std::this_thread::sleep_for(kWatchPeriod);
+      }
+    });
+
+    const ais::StaticVoyageData voyage =
+        vessel::static_voyage_data(ship, 0, clock->now_unix_ns() < 0 ? 0 : clock->now_unix_ns());
+    if (static_out->write(dds::to_dds(voyage))) {
+      ++counts.static_sent;
+    } else {
+      ++counts.write_failed;
+      spdlog::warn("write failed topic={} sequence_number=0", kStaticTopic);
+    }
+
+    // Joining a fleet whose epoch has passed: the plant still starts at t = 0 (it catches up
+    // at the first tick, with zero thrust), the first state is the next tick from now.
+    const std::int64_t now0_ns = clock->now_ns();
+    const std::int64_t k0 = now0_ns > 0 ? (now0_ns + period_ns - 1) / period_ns : 0;
+    spdlog::info("waiting for the first thrust command (stale until then) first_t_s={:.3f}",
+                 static_cast<double>(k0 * period_ns) * 1e-9);
+    bool stale = true, in_reject_burst = false, in_write_burst = false;
+    std::int64_t next_status_ns = kStatusPeriodNs;
+    for (std::int64_t k = k0;; ++k) {
+      const std::int64_t t_ns = k * period_ns;
+      if (t_ns > end_ns) break;
+      const double t_s = static_cast<double>(t_ns) * 1e-9;
+      if (g_signals.load() > 0 || !clock->sleep_until_scenario(t_ns)) {
+        stop_reason = "signal";
+        break;
+      }
+      model::VesselState x;
+      vessel::AppliedThrust thrust;
+      vessel::CommandCounts commands;
+      {
+        std::lock_guard<std::mutex> lock(shared.mutex);
+        x = shared.twin->state_at(t_s);
+        thrust = shared.twin->thrust_at(t_ns);
+        commands = shared.twin->counts();
+      }
+      if (!x.eta_n.allFinite() || !x.nu_b.allFinite()) {
+        spdlog::error("vessel state became non-finite t_s={} sequence_number={}", t_s, k);
+        code = kNonFinite;
+        stop_reason = "non_finite";
+        break;
+      }
+      if (thrust.stale && !stale) {
+        ++counts.stale_alarms;
+        spdlog::warn(
+            "alarm commands stale t_s={:.3f} command_timeout_s={} commands_accepted={}: zero "
+            "thrust, navigation_status=2 (not under command) until a fresh command",
+            t_s, command_timeout_s, commands.accepted);
+      } else if (!thrust.stale && stale) {
+        spdlog::info("commands fresh t_s={:.3f} commands_accepted={}", t_s, commands.accepted);
+      }
+      stale = thrust.stale;
+      last_t_s = t_s;
+      const auto seq = static_cast<std::uint64_t>(k);
+      const ais::Result<ais::OwnShipState> state = ais::encode(
+          vessel::own_ship_fix(x, *frame, mmsi, seq, epoch_unix_ns + t_ns, thrust.stale));
+      const ais::Validation valid =
+          state ? ais::validate(state.value()) : ais::Validation(state.error());
+      if (!valid) {
+        ++counts.states_rejected;
+        if (!in_reject_burst) {
+          spdlog::error("state rejected t_s={} sequence_number={} error=\"{}\" (not sent)", t_s, k,
+                        valid.error().message());
+        }
+        in_reject_burst = true;
+      } else {
+        if (in_reject_burst) spdlog::info("states valid again t_s={}", t_s);
+        in_reject_burst = false;
+        if (state_out->write(dds::to_dds(state.value()))) {
+          ++counts.states_sent;
+          in_write_burst = false;
+        } else {
+          ++counts.write_failed;
+          if (!in_write_burst) {
+            spdlog::warn("write failed topic={} t_s={} sequence_number={}", kStateTopic, t_s, k);
+          }
+          in_write_burst = true;
+        }
+      }
+      if (t_ns >= next_status_ns) {
+        while (next_status_ns <= t_ns) next_status_ns += kStatusPeriodNs;
+        spdlog::info(
+            "status t_s={:.1f} states_sent={} commands_accepted={} commands_dropped={} "
+            "stale={} saturated={} tau_x_n={:.3f} tau_y_n={:.3f} tau_n_nm={:.3f} "
+            "north_m={:.3f} east_m={:.3f} heading_deg={:.2f} surge_mps={:.4f} "
+            "writers_matched={} readers_matched={}",
+            t_s, counts.states_sent, commands.accepted, commands.dropped(), thrust.stale,
+            thrust.saturated, thrust.tau_b.x(), thrust.tau_b.y(), thrust.tau_b.z(), x.eta_n.x(),
+            x.eta_n.y(), ais::ned_rad_to_compass_deg(x.eta_n.z()), x.nu_b.x(),
+            command_in->stats().matched.load(), state_out->stats().matched.load());
+      }
+    }
+  }
+  vessel::CommandCounts commands;
+  {
+    std::lock_guard<std::mutex> lock(shared.mutex);
+    commands = shared.twin->counts();
+  }
+  spdlog::info(
+      "stopped reason={} t_s={:.3f} states_sent={} states_rejected={} write_failed={} "
+      "static_sent={} commands_accepted={} commands_other_mmsi={} commands_non_finite={} "
+      "commands_invalid={} commands_old={} commands_expired={} stale_alarms={} signals={}",
+      stop_reason, last_t_s, counts.states_sent, counts.states_rejected, counts.write_failed,
+      counts.static_sent, commands.accepted, commands.other_mmsi, commands.non_finite,
+      commands.invalid, commands.old, commands.expired, counts.stale_alarms, g_signals.load());
+  return code;
+}
+
+}  // namespace alongside
+
+int main(int argc, char** argv) { return alongside::run_vessel(argc, argv); }

@@ -1,0 +1,197 @@
+#include "services/vessel/vessel_core.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "common/ais/units.h"
+#include "common/ais/validate.h"
+
+namespace alongside::vessel {
+
+namespace {
+
+double plant_step(const sim::SimulationSetup& setup) {
+  if (!std::isfinite(setup.plant_rate_hz) || !(setup.plant_rate_hz > 0.0)) {
+    throw std::invalid_argument("vessel: plant_rate_hz must be finite and > 0, got " +
+                                std::to_string(setup.plant_rate_hz));
+  }
+  return 1.0 / setup.plant_rate_hz;
+}
+
+// The first seed sim::run draws from setup.seed (its follower force bias): the same SplitMix64
+// step as common/sim/simulation.cc, so the bias stream is the simulator's.
+std::uint64_t bias_seed(std::uint64_t seed) {
+  std::uint64_t z = (seed += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+std::int64_t positive_timeout(std::int64_t timeout_ns) {
+  if (timeout_ns <= 0) {
+    throw std::invalid_argument("vessel: command timeout must be > 0 ns, got " +
+                                std::to_string(timeout_ns));
+  }
+  return timeout_ns;
+}
+
+}  // namespace
+
+const char* verdict_name(CommandVerdict v) {
+  switch (v) {
+    case CommandVerdict::kAccepted:
+      return "accepted";
+    case CommandVerdict::kOtherMmsi:
+      return "other_mmsi";
+    case CommandVerdict::kNonFinite:
+      return "non_finite";
+    case CommandVerdict::kInvalid:
+      return "invalid";
+    case CommandVerdict::kOld:
+      return "old";
+    case CommandVerdict::kExpired:
+      return "expired";
+  }
+  return "unknown";
+}
+
+VesselTwin::VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi,
+                       std::int64_t epoch_unix_ns, std::int64_t command_timeout_ns)
+    : model_(setup.follower_params),
+      limits_(setup.follower_thrust_limits),
+      current_(setup.environment.current),
+      bias_signal_b_(setup.environment.bias_b),
+      bias_(setup.environment.bias_b, setup.environment.bias_noise_sigma_b,
+            setup.environment.bias_clip_sigmas, bias_seed(setup.seed)),
+      mmsi_(mmsi),
+      epoch_unix_ns_(epoch_unix_ns),
+      command_timeout_ns_(positive_timeout(command_timeout_ns)),
+      dt_p_s_(plant_step(setup)),
+      state_(setup.follower_initial) {}
+
+CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_ns) {
+  CommandVerdict v = CommandVerdict::kAccepted;
+  if (c.vessel_mmsi != mmsi_) {
+    v = CommandVerdict::kOtherMmsi;
+  } else if (!std::isfinite(c.force_x_n) || !std::isfinite(c.force_y_n) ||
+             !std::isfinite(c.moment_z_nm)) {
+    v = CommandVerdict::kNonFinite;
+  } else if (!ais::validate(c)) {
+    v = CommandVerdict::kInvalid;
+  } else if (command_ && std::tie(c.source_time_ns, c.sequence_number) <=
+                             std::tie(command_->source_time_ns, command_->sequence_number)) {
+    v = CommandVerdict::kOld;
+  } else if (c.source_time_ns - epoch_unix_ns_ + c.valid_for_ns <= now_ns) {
+    v = CommandVerdict::kExpired;
+  }
+  switch (v) {
+    case CommandVerdict::kAccepted:
+      ++counts_.accepted;
+      command_ = c;
+      break;
+    case CommandVerdict::kOtherMmsi:
+      ++counts_.other_mmsi;
+      break;
+    case CommandVerdict::kNonFinite:
+      ++counts_.non_finite;
+      break;
+    case CommandVerdict::kInvalid:
+      ++counts_.invalid;
+      break;
+    case CommandVerdict::kOld:
+      ++counts_.old;
+      break;
+    case CommandVerdict::kExpired:
+      ++counts_.expired;
+      break;
+  }
+  return v;
+}
+
+AppliedThrust VesselTwin::thrust_at(std::int64_t t_ns) const {
+  AppliedThrust out;
+  if (!command_) return out;
+  const std::int64_t source_ns = command_->source_time_ns - epoch_unix_ns_;
+  if (t_ns - source_ns > command_timeout_ns_ || t_ns >= source_ns + command_->valid_for_ns) {
+    return out;
+  }
+  out.stale = false;
+  out.tau_b = Eigen::Vector3d(command_->force_x_n, command_->force_y_n, command_->moment_z_nm);
+  if (limits_) out.saturated = model::saturate(out.tau_b, *limits_);
+  return out;
+}
+
+void VesselTwin::advance_to(double t_s) {
+  // A step counts as reached when it lies within 1e-9 steps of t_s (n dt_p rounding).
+  const auto target = static_cast<std::int64_t>(std::floor(t_s / dt_p_s_ + 1e-9));
+  while (steps_ < target) {
+    const double tp = time_s();
+    const Eigen::Vector3d tau_b = thrust_at(std::llround(tp * 1e9)).tau_b;
+    const Eigen::Vector3d w_b = bias_.sample(tp);
+    state_ = model::step_rk4(model_, state_, tau_b, w_b, current_, tp, dt_p_s_);
+    ++steps_;
+  }
+}
+
+model::VesselState VesselTwin::state_at(double t_s) {
+  advance_to(t_s);
+  const double rest_s = t_s - time_s();
+  if (rest_s <= 1e-9 * dt_p_s_) return state_;
+  const double tp = time_s();
+  const Eigen::Vector3d tau_b = thrust_at(std::llround(tp * 1e9)).tau_b;
+  return model::step_rk4(model_, state_, tau_b, bias_signal_b_.at(tp), current_, tp, rest_s);
+}
+
+ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFrame& frame,
+                             std::uint32_t mmsi, std::uint64_t sequence_number,
+                             std::int64_t source_time_ns, bool stale) {
+  ais::OwnShipFix out;
+  ais::PositionFix& fix = out.position;
+  fix.mmsi = mmsi;
+  fix.ais_class = ais::AisClass::kA;
+  fix.sequence_number = sequence_number;
+  fix.source_time_ns = source_time_ns;
+  fix.navigation_status =
+      stale ? ais::NavigationStatus::kNotUnderCommand : ais::NavigationStatus::kUnderWayUsingEngine;
+  fix.rate_of_turn_radps = x.nu_b.z();
+  const Eigen::Vector3d eta_dot_n = x.eta_dot_n();
+  const double sog_mps = eta_dot_n.head<2>().norm();
+  fix.sog_mps = sog_mps;
+  fix.position_accuracy_high = true;
+  const ais::GeoPoint point = frame.to_geodetic_2d(x.eta_n.head<2>());
+  fix.position = point;
+  if (sog_mps >= kCourseMinSpeedMps) {
+    const double chi_frame_rad = std::atan2(eta_dot_n.y(), eta_dot_n.x());
+    fix.cog_rad = ais::wrap_rad_2pi(frame.heading_at(point, chi_frame_rad));
+  }
+  fix.heading_rad = ais::wrap_rad_2pi(frame.heading_at(point, x.eta_n.z()));
+  fix.utc_second = ais::utc_second_of(source_time_ns);
+  fix.special_manoeuvre = false;
+  fix.raim = false;
+  out.velocity_uv_b_mps = x.nu_b.head<2>();
+  out.yaw_rate_radps = x.nu_b.z();
+  return out;
+}
+
+ais::StaticVoyageData static_voyage_data(const ShipIdentity& ship, std::uint64_t sequence_number,
+                                         std::int64_t source_time_ns) {
+  ais::StaticVoyageData d;
+  d.mmsi = ship.mmsi;
+  d.ais_class = ais::AisClass::kA;
+  d.sequence_number = sequence_number;
+  d.source_time_ns = source_time_ns;
+  d.imo = 0;
+  d.call_sign = ship.call_sign;
+  d.name = ship.name;
+  d.ship_type = 90;
+  d.to_bow_m = 44;
+  d.to_stern_m = 44;
+  d.to_port_m = 10;
+  d.to_starboard_m = 10;
+  d.epfd_type = 1;
+  return d;
+}
+
+}  // namespace alongside::vessel

@@ -1,0 +1,146 @@
+#pragma once
+// The math of alongside-vessel, apart from its DDS shell (style.md "Math apart from
+// middleware"): the supply vessel's plant under the thrust commands it accepts, with the
+// scenario's saturation and disturbances, and the own-ship fix of its state.
+// Eigen, model, sim and ais only; no DDS, no logging, no clock.
+//
+// Time: everything here is scenario time in ns since the shared epoch (t = 0 is the epoch of
+// the ScaledClock, source_time_ns = epoch_unix_ns + t_ns). Commands carry Unix ns; the twin
+// converts them with the epoch it was given.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "common/ais/local_ned_frame.h"
+#include "common/ais/messages.h"
+#include "common/ais/position_fix.h"
+#include "common/model/disturbances.h"
+#include "common/model/plant.h"
+#include "common/model/vessel.h"
+#include "common/sim/simulation.h"
+
+namespace alongside::vessel {
+
+/// What offer() did with a ThrustCommand. Everything but kAccepted is a drop.
+enum class CommandVerdict {
+  kAccepted,
+  kOtherMmsi,  ///< vessel_mmsi is not this vessel's
+  kNonFinite,  ///< a non-finite force or moment
+  kInvalid,    ///< other validate() failures (validity window <= 0, negative source time)
+  kOld,        ///< not newer than the newest applied, by (source time, sequence): duplicate or
+               ///< out of order
+  kExpired,    ///< source_time_ns + valid_for_ns already passed when it arrived
+};
+
+/// Stable lower-case name of a verdict, for logs ("accepted", "other_mmsi", ...).
+const char* verdict_name(CommandVerdict v);
+
+/// Commands offered so far, by verdict.
+struct CommandCounts {
+  std::uint64_t accepted = 0;
+  std::uint64_t other_mmsi = 0;
+  std::uint64_t non_finite = 0;
+  std::uint64_t invalid = 0;
+  std::uint64_t old = 0;
+  std::uint64_t expired = 0;
+  std::uint64_t dropped() const { return other_mmsi + non_finite + invalid + old + expired; }
+};
+
+/// The thrust in force at one scenario time.
+struct AppliedThrust {
+  Eigen::Vector3d tau_b = Eigen::Vector3d::Zero();  ///< after saturation; 0 when stale
+  bool stale = true;       ///< no fresh command (never had one, timed out or window expired)
+  bool saturated = false;  ///< the commanded thrust was clipped
+};
+
+/// The supply vessel of a scenario: the follower part of the SimulationSetup (parameters,
+/// initial state, thrust limits, current and force bias) integrated by classic RK4 at the
+/// plant rate exactly as sim::run integrates its follower: per plant step starting at t_p,
+///   x <- model::step_rk4(model, x, tau_b(t_p), bias.sample(t_p), current, t_p, dt_p)
+/// with the force bias seeded from the first split of setup.seed (as sim::run does), and the
+/// thrust tau_b held over the step.
+///
+/// Thrust: the newest accepted command, saturated by setup.follower_thrust_limits when the
+/// scenario enables them (disabled: applied unsaturated, as in sim::run), while it is fresh:
+///   fresh at t  <=>  t - source_t <= command_timeout  and  t < source_t + valid_for
+/// Otherwise zero thrust and stale (also before the first command). A command applies to the
+/// plant steps integrated after it was offered.
+///
+/// Acceptance (offer()), in this order: own MMSI, finite fields, validate(), newer than the
+/// newest accepted by (source_time_ns, sequence_number) lexicographically, and validity
+/// window not over at the arrival time.
+class VesselTwin {
+ public:
+  /// @throws std::invalid_argument if plant_rate_hz is not finite and > 0, or
+  /// command_timeout_ns <= 0.
+  VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi, std::int64_t epoch_unix_ns,
+             std::int64_t command_timeout_ns);
+
+  /// Judges a command arriving at scenario time now_ns; an accepted one replaces the command
+  /// in force.
+  CommandVerdict offer(const ais::ThrustCommand& command, std::int64_t now_ns);
+
+  /// The thrust the plant gets at scenario time t_ns.
+  AppliedThrust thrust_at(std::int64_t t_ns) const;
+
+  /// Integrates whole plant steps up to the last one at or before t_s (>= time_s()).
+  void advance_to(double t_s);
+  /// The state at t_s >= time_s(): advance_to(t_s), then a partial step (bias without its
+  /// noise, so the random stream stays on the plant grid) if t_s is between steps.
+  model::VesselState state_at(double t_s);
+
+  double time_s() const { return static_cast<double>(steps_) * dt_p_s_; }
+  const model::VesselState& state() const { return state_; }
+  double plant_step_s() const { return dt_p_s_; }
+  const CommandCounts& counts() const { return counts_; }
+  /// The newest accepted command, if any.
+  const std::optional<ais::ThrustCommand>& command() const { return command_; }
+  std::uint32_t mmsi() const { return mmsi_; }
+
+ private:
+  model::VesselModel model_;
+  std::optional<model::ThrustLimits> limits_;
+  model::OceanCurrent current_;
+  model::SinusoidalSignal bias_signal_b_;
+  model::ForceBias bias_;
+  std::uint32_t mmsi_;
+  std::int64_t epoch_unix_ns_;
+  std::int64_t command_timeout_ns_;
+  double dt_p_s_;
+  std::int64_t steps_ = 0;
+  model::VesselState state_;
+  std::optional<ais::ThrustCommand> command_;
+  CommandCounts counts_;
+};
+
+/// The own-ship fix of state x, as the leader's position_fix() (services/leader/leader_core.h:
+/// position, SOG, COG, heading, ROT, UTC second in SI / NED of `frame`) plus the measured body
+/// velocity [u, v] and r, both flagged valid. Navigation status: 0 (under way using engine)
+/// while commands are fresh, 2 (not under command) while stale -- the stale-command alarm as
+/// it shows on the wire (OwnShipState has no alarm field).
+ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFrame& frame,
+                             std::uint32_t mmsi, std::uint64_t sequence_number,
+                             std::int64_t source_time_ns, bool stale);
+
+/// The vessel's identity in its static data.
+struct ShipIdentity {
+  std::uint32_t mmsi = 0;
+  std::string name;
+  std::string call_sign;
+};
+
+/// The vessel's AIS message 5. Hull: Cybership II (vessel.h, the 1:70 supply-vessel model,
+/// 1.255 m long) at full scale, 1.255 m * 70 = 87.85 m ~ 88 m; beam assumed 0.29 m * 70 =
+/// 20.3 m ~ 20 m (the model's published beam, about 0.29 m, is not in vessel.h). GNSS antenna
+/// (the point the plant moves) at midships on the centreline: to_bow 44, to_stern 44,
+/// to_port 10, to_starboard 10 m. Ship type 90 (other type: an offshore supply vessel has no
+/// own code), EPFD 1 (GPS), IMO, ETA, draught and destination n/a.
+ais::StaticVoyageData static_voyage_data(const ShipIdentity& ship, std::uint64_t sequence_number,
+                                         std::int64_t source_time_ns);
+
+/// Below this speed over ground (m/s) the course is reported n/a.
+inline constexpr double kCourseMinSpeedMps = 1e-4;
+
+}  // namespace alongside::vessel

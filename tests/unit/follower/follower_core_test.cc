@@ -1,0 +1,301 @@
+// follower_core: which samples reach the scheme and why not, the measurements of one step,
+// the error in the leader's frame, and the command / status the follower publishes.
+#include "services/follower/follower_core.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "common/ais/position_fix.h"
+#include "common/ais/units.h"
+#include "common/ais/validate.h"
+#include "common/config/scenario_loader.h"
+#include "common/sim/scenario_setup.h"
+
+namespace alongside::follower {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr Identity kIds{257'000'001, 257'000'002};
+const ais::LocalNedFrame& frame() {
+  static const ais::LocalNedFrame f(ais::GeoPoint{63.45, 10.38});
+  return f;
+}
+
+/// A valid report of `mmsi` at NED [n, e] with heading psi (frame angles).
+ais::PositionReport report(std::uint32_t mmsi, std::uint64_t seq, double n, double e, double psi) {
+  ais::PositionFix fix;
+  fix.mmsi = mmsi;
+  fix.sequence_number = seq;
+  fix.source_time_ns = 1'000'000'000 + static_cast<std::int64_t>(seq) * 100'000'000;
+  fix.sog_mps = 0.0;
+  const ais::GeoPoint p = frame().to_geodetic_2d(Eigen::Vector2d(n, e));
+  fix.position = p;
+  fix.heading_rad = ais::wrap_rad_2pi(frame().heading_at(p, psi));
+  const auto r = ais::encode(fix);
+  EXPECT_TRUE(r.ok());
+  return r.value();
+}
+
+ais::OwnShipState own_state(std::uint64_t seq, double n, double e, double psi,
+                            bool velocity = true) {
+  ais::OwnShipState s;
+  s.position = report(kIds.vessel_mmsi, seq, n, e, psi);
+  s.linear_velocity_valid = velocity;
+  s.yaw_rate_valid = velocity;
+  s.surge_mps = 1.0;
+  s.sway_mps = 0.0;
+  s.yaw_rate_radps = 0.1;
+  return s;
+}
+
+TEST(SampleGate, AcceptsTheLeaderInTheFrame) {
+  SampleGate gate(frame(), kIds);
+  const auto v = gate.accept(report(kIds.leader_mmsi, 0, 10.0, -5.0, kPi / 2));
+  ASSERT_TRUE(v) << v.detail;
+  EXPECT_NEAR(v.value->eta_n.x(), 10.0, 1e-6);
+  EXPECT_NEAR(v.value->eta_n.y(), -5.0, 1e-6);
+  EXPECT_NEAR(v.value->eta_n.z(), kPi / 2, 1e-9);
+  EXPECT_EQ(gate.leader_counts().accepted, 1U);
+}
+
+struct Case {
+  const char* name;
+  ais::PositionReport r;
+  Reject want;
+};
+
+TEST(SampleGate, RejectsEachReasonAndCountsIt) {
+  SampleGate gate(frame(), kIds);
+  ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 5, 0, 0, 0)));
+  auto lat95 = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  lat95.latitude_deg = 95.0;
+  auto nan_sog = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  nan_sog.sog_kn = std::numeric_limits<double>::quiet_NaN();
+  auto inf_lon = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  inf_lon.longitude_deg = std::numeric_limits<double>::infinity();
+  auto no_pos = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  no_pos.latitude_deg = ais::kLatitudeNotAvailableDeg;
+  auto no_heading = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  no_heading.true_heading_deg = ais::kHeadingNotAvailableDeg;
+  auto older_time = report(kIds.leader_mmsi, 6, 0, 0, 0);
+  older_time.source_time_ns = 1;
+  const Case cases[] = {
+      {"latitude 95", lat95, Reject::kInvalid},
+      {"NaN SOG", nan_sog, Reject::kInvalid},
+      {"inf longitude", inf_lon, Reject::kInvalid},
+      {"n/a position", no_pos, Reject::kNoPosition},
+      {"n/a heading", no_heading, Reject::kNoHeading},
+      {"stranger", report(999'000'001, 6, 0, 0, 0), Reject::kUnexpectedMmsi},
+      {"own vessel's AIS", report(kIds.vessel_mmsi, 6, 0, 0, 0), Reject::kOwnVessel},
+      {"duplicate", report(kIds.leader_mmsi, 5, 0, 0, 0), Reject::kDuplicate},
+      {"older sequence", report(kIds.leader_mmsi, 4, 0, 0, 0), Reject::kOutOfOrder},
+      {"older source time", older_time, Reject::kOutOfOrder},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto v = gate.accept(c.r);
+    EXPECT_FALSE(v);
+    ASSERT_TRUE(v.reason.has_value());
+    EXPECT_EQ(*v.reason, c.want) << reject_name(*v.reason);
+  }
+  const StreamCounts& n = gate.leader_counts();
+  EXPECT_EQ(n.accepted, 1U);
+  EXPECT_EQ(n.of(Reject::kInvalid), 3U);
+  EXPECT_EQ(n.of(Reject::kNoPosition), 1U);
+  EXPECT_EQ(n.of(Reject::kNoHeading), 1U);
+  EXPECT_EQ(n.of(Reject::kUnexpectedMmsi), 1U);
+  EXPECT_EQ(n.of(Reject::kOwnVessel), 1U);
+  EXPECT_EQ(n.of(Reject::kDuplicate), 1U);
+  EXPECT_EQ(n.of(Reject::kOutOfOrder), 2U);
+  EXPECT_EQ(n.errors(), 9U);  // own-vessel reports are not errors
+  // The invalid one names the field.
+  EXPECT_NE(gate.accept(lat95).detail.find("latitude_deg"), std::string::npos);
+  // Still accepting newer ones, with the gap counted as lost.
+  ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 8, 0, 0, 0)));
+  EXPECT_EQ(gate.leader_counts().lost, 2U);
+}
+
+TEST(SampleGate, OwnStateRotatesBodyVelocityToNed) {
+  SampleGate gate(frame(), kIds);
+  const auto v = gate.accept(own_state(0, 1.0, 2.0, kPi / 2));  // heading east
+  ASSERT_TRUE(v) << v.detail;
+  ASSERT_TRUE(v.value->eta_dot_n.has_value());
+  EXPECT_NEAR(v.value->eta_dot_n->x(), 0.0, 1e-9);  // surge 1 m/s heading east: E_dot = 1
+  EXPECT_NEAR(v.value->eta_dot_n->y(), 1.0, 1e-9);
+  EXPECT_NEAR(v.value->eta_dot_n->z(), 0.1, 1e-12);
+  const auto no_vel = gate.accept(own_state(1, 1.0, 2.0, 0.0, false));
+  ASSERT_TRUE(no_vel);
+  EXPECT_FALSE(no_vel.value->eta_dot_n.has_value());
+  auto stranger = own_state(2, 0, 0, 0);
+  stranger.position.mmsi = kIds.leader_mmsi;
+  EXPECT_EQ(gate.accept(stranger).reason, Reject::kUnexpectedMmsi);
+  auto bad = own_state(2, 0, 0, 0);
+  bad.surge_mps = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(gate.accept(bad).reason, Reject::kInvalid);
+  EXPECT_EQ(gate.accept(own_state(1, 0, 0, 0)).reason, Reject::kDuplicate);
+}
+
+TEST(SetpointGate, ChecksFieldsVesselLeaderAndOrder) {
+  SetpointGate gate(kIds);
+  ais::StationSetpoint s;
+  s.vessel_mmsi = kIds.vessel_mmsi;
+  s.leader_mmsi = kIds.leader_mmsi;
+  s.sequence_number = 3;
+  s.distance_m = 2.0;
+  s.bearing_rad = -kPi / 2;
+  const auto ok = gate.accept(s);
+  ASSERT_TRUE(ok) << ok.detail;
+  EXPECT_DOUBLE_EQ(ok.value->distance_m, 2.0);
+  EXPECT_EQ(gate.accept(s).reason, Reject::kDuplicate);
+  auto other = s;
+  other.vessel_mmsi = 257'000'009;
+  EXPECT_EQ(gate.accept(other).reason, Reject::kOtherVessel);
+  auto leader = s;
+  leader.sequence_number = 4;
+  leader.leader_mmsi = 257'000'009;
+  EXPECT_EQ(gate.accept(leader).reason, Reject::kUnexpectedMmsi);
+  auto bad = s;
+  bad.sequence_number = 4;
+  bad.distance_m = -1.0;
+  EXPECT_EQ(gate.accept(bad).reason, Reject::kInvalid);
+  s.sequence_number = 2;
+  EXPECT_EQ(gate.accept(s).reason, Reject::kOutOfOrder);
+}
+
+TEST(LeaderFrameError, FollowerToPortOfALeaderHeadingEast) {
+  // Leader at the origin heading east; follower 1 m to port = 1 m north; reference on the leader.
+  const LeaderFrameError e = leader_frame_error(Eigen::Vector3d(1.0, 0.0, 0.0), kPi / 2);
+  EXPECT_NEAR(e.along_m, 0.0, 1e-12);
+  EXPECT_NEAR(e.across_m, -1.0, 1e-12);
+  // 1 m ahead of a leader heading east = 1 m east.
+  const LeaderFrameError ahead = leader_frame_error(Eigen::Vector3d(0.0, 1.0, 0.0), kPi / 2);
+  EXPECT_NEAR(ahead.along_m, 1.0, 1e-12);
+  EXPECT_NEAR(ahead.across_m, 0.0, 1e-12);
+  // Heading error wrapped.
+  EXPECT_NEAR(leader_frame_error(Eigen::Vector3d(0, 0, 2 * kPi + 0.1), 0.0).heading_rad, 0.1,
+              1e-12);
+}
+
+TEST(LeaderBodyVelocity, RemovesTheOffsetsRotation) {
+  // Leader heading north at 1 m/s, turning at r = 0.1, reference 1 m to port (d_r = [0, -1]):
+  // x_dot_r = x_dot_m + R S(r) d_r = [1, 0] + 0.1 * [1, 0] = [1.1, 0].
+  const control::ReferenceOffset port{1.0, -kPi / 2, 0.0};
+  const Eigen::Vector3d nu = leader_body_velocity(Eigen::Vector3d(1.1, 0.0, 0.1), 0.0, port);
+  EXPECT_NEAR(nu.x(), 1.0, 1e-12);
+  EXPECT_NEAR(nu.y(), 0.0, 1e-12);
+  EXPECT_NEAR(nu.z(), 0.1, 1e-12);
+}
+
+TEST(Assemble, WaitsForBothThenStateFeedbackCarriesVelocity) {
+  SampleGate gate(frame(), kIds);
+  const auto leader = gate.accept(report(kIds.leader_mmsi, 0, 0, 0, 0)).value;
+  const auto own = gate.accept(own_state(0, 0, -3, 0)).value;
+  const auto own_no_vel = gate.accept(own_state(1, 0, -3, 0, false)).value;
+  EXPECT_EQ(assemble(0, std::nullopt, false, own, sim::Feedback::kState).waiting, Waiting::kLeader);
+  EXPECT_EQ(assemble(0, leader, true, std::nullopt, sim::Feedback::kState).waiting,
+            Waiting::kOwnState);
+  EXPECT_EQ(assemble(0, leader, true, own_no_vel, sim::Feedback::kState).waiting,
+            Waiting::kVelocity);
+
+  const Assembly s = assemble(1.5, leader, true, own, sim::Feedback::kState);
+  ASSERT_TRUE(s.measurements);
+  EXPECT_DOUBLE_EQ(s.measurements->t_s, 1.5);
+  ASSERT_TRUE(s.measurements->leader_eta_n);
+  EXPECT_NEAR(s.measurements->follower_eta_n.y(), -3.0, 1e-6);
+  ASSERT_TRUE(s.measurements->follower_eta_dot_n);
+  EXPECT_NEAR(s.measurements->follower_eta_dot_n->x(), 1.0, 1e-9);
+
+  // No fresh report: the scheme predicts.
+  const Assembly predict = assemble(1.6, std::nullopt, true, own, sim::Feedback::kState);
+  ASSERT_TRUE(predict.measurements);
+  EXPECT_FALSE(predict.measurements->leader_eta_n);
+
+  // Output feedback: position only, velocity not needed and not passed.
+  const Assembly out = assemble(1.5, leader, true, own_no_vel, sim::Feedback::kOutput);
+  ASSERT_TRUE(out.measurements);
+  EXPECT_FALSE(out.measurements->follower_eta_dot_n);
+}
+
+TEST(Assemble, DrivesTheSimulatorsSchemeTowardsTheReference) {
+  // t5.1: reference 1 m to port. Leader at the origin heading north, follower 2 m further
+  // west: the sway force (body y = east) must be positive.
+  const sim::SimulationSetup setup = sim::setup_from_config(config::load_scenario("t5.1"));
+  auto law = sim::make_coordination_law(setup);
+  SampleGate gate(frame(), kIds);
+  const auto leader = gate.accept(report(kIds.leader_mmsi, 0, 0, 0, 0)).value;
+  ais::OwnShipState still = own_state(0, 0, -3, 0);
+  still.surge_mps = 0.0;
+  still.yaw_rate_radps = 0.0;
+  const auto own = gate.accept(still).value;
+  const Assembly a = assemble(0.0, leader, true, own, setup.feedback);
+  ASSERT_TRUE(a.measurements);
+  const control::CoordinationCommand c = law->step(*a.measurements, 0.01);
+  EXPECT_GT(c.tau_b.y(), 0.0);
+  const LeaderFrameError e = leader_frame_error(c.estimates.e_n, leader->eta_n.z());
+  EXPECT_NEAR(e.across_m, -2.0, 1e-3);
+  EXPECT_NEAR(e.along_m, 0.0, 1e-3);
+}
+
+TEST(Builders, CommandAndStatusPassValidation) {
+  const ais::ThrustCommand c =
+      make_command(kIds, 7, 12, 5'000'000'000, 10'000'000, Eigen::Vector3d(1, -2, 0.5));
+  EXPECT_TRUE(ais::validate(c).ok());
+  EXPECT_EQ(c.vessel_mmsi, kIds.vessel_mmsi);
+  EXPECT_EQ(c.valid_for_ns, 30'000'000);
+  EXPECT_DOUBLE_EQ(c.force_y_n, -2.0);
+
+  StreamCounts counts;
+  counts.accepted = 10;
+  counts.lost = 1;
+  counts.rejected[static_cast<std::size_t>(Reject::kInvalid)] = 2;
+  counts.rejected[static_cast<std::size_t>(Reject::kOwnVessel)] = 5;
+  StatusInput in;
+  in.ids = kIds;
+  in.follower_id = 7;
+  in.source_time_ns = 2'000'000'000;
+  in.mode = mode_for(true, 0.5);
+  in.leader_counts = &counts;
+  LeaderFix leader;
+  leader.source_time_ns = 1'500'000'000;
+  leader.eta_n = Eigen::Vector3d(0, 0, kPi / 2);
+  in.newest_leader = leader;
+  // Follower 1 m north of a leader heading east, station on the leader: 1 m to port.
+  OwnFix own;
+  own.eta_n = Eigen::Vector3d(1, 0, kPi / 2);
+  in.own = own;
+  control::CoordinationCommand cmd;
+  in.command = cmd;
+  in.saturated = {false, true, false};
+  in.saturation_fraction = 0.25;
+  const ais::CoordinationStatus s = make_status(in);
+  EXPECT_TRUE(ais::validate(s).ok()) << ais::validate(s).error().message();
+  EXPECT_EQ(s.mode, ais::CoordinationMode::kCoordinating);
+  EXPECT_NEAR(s.across_error_m, -1.0, 1e-12);
+  EXPECT_NEAR(s.report_age_s, 0.5, 1e-12);
+  EXPECT_EQ(s.reports_received, 10U);
+  EXPECT_EQ(s.reports_rejected, 2U);
+  EXPECT_EQ(s.reports_lost, 1U);
+  EXPECT_TRUE(s.saturated_y);
+  EXPECT_EQ(mode_for(false, 0.0), ais::CoordinationMode::kWaiting);
+  EXPECT_EQ(mode_for(true, 5.0), ais::CoordinationMode::kPredicting);
+  EXPECT_EQ(mode_for(true, 50.0), ais::CoordinationMode::kSafe);
+}
+
+TEST(LinkTracker, RateAndSaturationFraction) {
+  LinkTracker t;
+  EXPECT_EQ(t.report_rate_hz(), 0.0);
+  for (int i = 0; i < 11; ++i) t.on_report(i * 100'000'000LL);
+  EXPECT_NEAR(t.report_rate_hz(), 10.0, 1e-9);
+  for (int i = 0; i < 4; ++i) t.on_step(i == 0);
+  EXPECT_NEAR(t.saturation_fraction(), 0.25, 1e-12);
+  const auto sat = saturation(Eigen::Vector3d(3, 0, 0), model::ThrustLimits{});
+  EXPECT_TRUE(sat[0]);
+  EXPECT_FALSE(sat[1]);
+  EXPECT_FALSE(saturation(Eigen::Vector3d(3, 0, 0), std::nullopt)[0]);
+}
+
+}  // namespace
+}  // namespace alongside::follower
