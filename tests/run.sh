@@ -20,9 +20,10 @@ ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 600
 echo "== sanitizer build ($build-asan): unit tests under ASan + UBSan"
 cmake -S "$root" -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DALONGSIDE_SANITIZE=ON \
   -DALONGSIDE_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build "$build-asan" -j "$jobs" --target model_test control_test config_test sim_test manipulator_test \
-  ais_test dds_test scaled_clock_test leader_core_test
-cmake --build "$build-asan" -j "$jobs" --target vessel_core_test
-cmake --build "$build-asan" -j "$jobs" --target follower_core_test
+# (The DDS process and runtime tests stay out: Debian's libfastrtps trips ASan's
+# new-delete-type-mismatch check inside the library, in RTPSReader::~RTPSReader.)
+cmake --build "$build-asan" -j "$jobs" --target model_test control_test config_test sim_test \
+  manipulator_test ais_test dds_test scaled_clock_test leader_core_test vessel_core_test \
+  follower_core_test
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$build-asan" -j "$jobs" -L unit --output-on-failure --timeout 600
