@@ -11,7 +11,7 @@ alongside_target_options(alongside_follower_core)
 add_executable(alongside-follower main.cc)
 target_link_libraries(alongside-follower PRIVATE
   alongside::follower_core alongside::sim alongside::config alongside::ais alongside::dds
-  alongside::dds_runtime alongside::scaled_clock spdlog::spdlog CLI11::CLI11)
+  alongside::dds_runtime alongside::scaled_clock alongside::service_common spdlog::spdlog CLI11::CLI11)
 # Fallback profiles file when neither --profiles nor FASTDDS_DEFAULT_PROFILES_FILE is given.
 target_compile_definitions(alongside-follower PRIVATE
   ALONGSIDE_DEFAULT_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")

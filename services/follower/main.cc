@@ -57,6 +57,7 @@
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/fleet.h"
 #include "services/follower/follower_core.h"
 
 #ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
@@ -66,63 +67,34 @@
 namespace alongside {
 namespace {
 
-constexpr int kOk = 0;
-constexpr int kBadInput = 1;
+using service::joined;
+using service::kBadInput;
+using service::kDefaultLeaderMmsi;
+using service::kDefaultOriginLatDeg;
+using service::kDefaultOriginLonDeg;
+using service::kDefaultVesselMmsi;
+using service::kNonFinite;
+using service::kOk;
+using service::positive_up_to;
+
 constexpr int kSchemeFailed = 2;
 
-constexpr const char* kPositionTopic = "alongside/position_report";
-constexpr const char* kOwnStateTopic = "alongside/own_ship_state";
-constexpr const char* kSetpointTopic = "alongside/station_setpoint";
-constexpr const char* kCommandTopic = "alongside/thrust_command";
-constexpr const char* kStatusTopic = "alongside/coordination_status";
+constexpr const char* kPositionTopic = service::topics::kPositionReport;
+constexpr const char* kOwnStateTopic = service::topics::kOwnShipState;
+constexpr const char* kSetpointTopic = service::topics::kStationSetpoint;
+constexpr const char* kCommandTopic = service::topics::kThrustCommand;
+constexpr const char* kStatusTopic = service::topics::kCoordinationStatus;
 
 /// Defaults: the leader's (services/leader/main.cc) and the vessel's fictitious test MMSIs, and
 /// the leader's NED origin off Trondheim.
-constexpr std::uint32_t kDefaultLeaderMmsi = 257'000'001;
-constexpr std::uint32_t kDefaultVesselMmsi = 257'000'002;
-constexpr double kDefaultOriginLatDeg = 63.45;
-constexpr double kDefaultOriginLonDeg = 10.38;
 /// Scenario seconds between status log lines.
 constexpr std::int64_t kLogPeriodNs = 10'000'000'000;
-/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
-constexpr std::chrono::milliseconds kWatchPeriod{20};
 
 using PositionReader = dds::Reader<dds::PositionReport, dds::PositionReportPubSubType>;
 using OwnStateReader = dds::Reader<dds::OwnShipState, dds::OwnShipStatePubSubType>;
 using SetpointReader = dds::Reader<dds::StationSetpoint, dds::StationSetpointPubSubType>;
 using CommandWriter = dds::Writer<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
 using StatusWriter = dds::Writer<dds::CoordinationStatus, dds::CoordinationStatusPubSubType>;
-
-// SIGINT/SIGTERM received so far; the handler does nothing else.
-std::atomic<int> g_signals{0};
-static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
-extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
-
-/// Positive, finite and at most `max`.
-CLI::Validator positive_up_to(double max, const std::string& name) {
-  return CLI::Validator(
-      [max](std::string& in) -> std::string {
-        double v = 0.0;
-        try {
-          std::size_t used = 0;
-          v = std::stod(in, &used);
-          if (used != in.size()) return "not a number: " + in;
-        } catch (const std::exception&) {
-          return "not a number: " + in;
-        }
-        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
-          return "must be in (0, " + std::to_string(max) + "], got " + in;
-        }
-        return {};
-      },
-      "(0, " + std::to_string(max) + "]", name);
-}
-
-std::string joined(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
-  return out.empty() ? "none" : out;
-}
 
 std::string counts_kv(const std::string& prefix, const follower::StreamCounts& c) {
   std::string out = prefix + "_accepted=" + std::to_string(c.accepted) + " " + prefix +
@@ -252,10 +224,7 @@ int run_follower(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  auto logger = spdlog::stderr_color_mt("alongside-follower");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
-  spdlog::set_level(spdlog::level::from_str(log_level));
+  service::start_logging("alongside-follower", log_level);
 
   // ---- config ------------------------------------------------------------------------------
   sim::SimulationSetup setup;
@@ -319,8 +288,7 @@ int run_follower(int argc, char** argv) {
       law->feedback(), leader_mmsi, vessel_mmsi, follower_id, origin_lat_deg, origin_lon_deg,
       follower::kCommandValidPeriods * period_ns, log_level);
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  service::install_signal_handlers();
 
   Inbox inbox(*frame, ids);
   std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0, steps = 0;
@@ -406,15 +374,7 @@ int run_follower(int argc, char** argv) {
                                    std::chrono::nanoseconds(epoch_unix_ns))));
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.
-    std::jthread watcher([&clock](std::stop_token stop) {
-      while (!stop.stop_requested()) {
-        if (g_signals.load() > 0) {
-          clock.stop();
-          return;
-        }
-        std::this_thread::sleep_for(kWatchPeriod);
-      }
-    });
+    std::jthread watcher = service::stop_clock_on_signal(clock);
 
     std::optional<control::CoordinationCommand> last_command;
     std::array<bool, 3> last_saturated{};
@@ -430,7 +390,7 @@ int run_follower(int argc, char** argv) {
     for (std::int64_t k = k0;; ++k) {
       const std::int64_t t_ns = k * period_ns;
       if (t_ns > end_ns) break;
-      if (g_signals.load() > 0 || !clock.sleep_until_scenario(t_ns)) {
+      if (service::signal_count() > 0 || !clock.sleep_until_scenario(t_ns)) {
         stop_reason = "signal";
         break;
       }
@@ -603,7 +563,7 @@ int run_follower(int argc, char** argv) {
       counts_kv("own_states", inbox.gate.own_counts()), inbox.setpoints.counts().accepted,
       inbox.setpoints.counts().of(follower::Reject::kInvalid),
       inbox.setpoints.counts().of(follower::Reject::kOtherVessel), setpoints_applied,
-      setpoints_refused, g_signals.load());
+      setpoints_refused, service::signal_count());
   return code;
 }
 

@@ -49,6 +49,7 @@
 #include "common/sim/scenario_setup.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/fleet.h"
 #include "services/leader/leader_core.h"
 
 #ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
@@ -58,56 +59,25 @@
 namespace alongside {
 namespace {
 
-constexpr int kOk = 0;
-constexpr int kBadInput = 1;
-constexpr int kNonFinite = 2;
+using service::joined;
+using service::kBadInput;
+using service::kDefaultOriginLatDeg;
+using service::kDefaultOriginLonDeg;
+using service::kNonFinite;
+using service::kOk;
+using service::positive_up_to;
 
-constexpr const char* kPositionTopic = "alongside/position_report";
-constexpr const char* kStaticTopic = "alongside/static_voyage_data";
+constexpr const char* kPositionTopic = service::topics::kPositionReport;
+constexpr const char* kStaticTopic = service::topics::kStaticVoyageData;
 
 /// Defaults. The MMSI is fictitious (Norwegian MID 257), for simulation and tests only.
-constexpr std::uint32_t kDefaultMmsi = 257'000'001;
+constexpr std::uint32_t kDefaultMmsi = service::kDefaultLeaderMmsi;
 /// The WGS84 origin of the local NED plane: Trondheimsfjorden, off Trondheim.
-constexpr double kDefaultOriginLatDeg = 63.45;
-constexpr double kDefaultOriginLonDeg = 10.38;
 /// Scenario seconds between status lines.
 constexpr std::int64_t kStatusPeriodNs = 10'000'000'000;
-/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
-constexpr std::chrono::milliseconds kWatchPeriod{20};
 
 using PositionWriter = dds::Writer<dds::PositionReport, dds::PositionReportPubSubType>;
 using StaticWriter = dds::Writer<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
-
-// SIGINT/SIGTERM received so far; the handler does nothing else.
-std::atomic<int> g_signals{0};
-static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
-extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
-
-/// Positive, finite and at most `max`.
-CLI::Validator positive_up_to(double max, const std::string& name) {
-  return CLI::Validator(
-      [max](std::string& in) -> std::string {
-        double v = 0.0;
-        try {
-          std::size_t used = 0;
-          v = std::stod(in, &used);
-          if (used != in.size()) return "not a number: " + in;
-        } catch (const std::exception&) {
-          return "not a number: " + in;
-        }
-        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
-          return "must be in (0, " + std::to_string(max) + "], got " + in;
-        }
-        return {};
-      },
-      "(0, " + std::to_string(max) + "]", name);
-}
-
-std::string joined(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
-  return out.empty() ? "none" : out;
-}
 
 /// What the loop did, for the status and final lines.
 struct Counts {
@@ -196,10 +166,7 @@ int run_leader(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  auto logger = spdlog::stderr_color_mt("alongside-leader");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
-  spdlog::set_level(spdlog::level::from_str(log_level));
+  service::start_logging("alongside-leader", log_level);
 
   // ---- config ------------------------------------------------------------------------------
   sim::SimulationSetup setup;
@@ -259,8 +226,7 @@ int run_leader(int argc, char** argv) {
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
       name, call_sign, origin_lat_deg, origin_lon_deg, kPositionTopic, kStaticTopic, log_level);
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  service::install_signal_handlers();
 
   Counts counts;
   std::string stop_reason = "duration";
@@ -289,15 +255,7 @@ int run_leader(int argc, char** argv) {
     const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.
-    std::jthread watcher([&clock](std::stop_token stop) {
-      while (!stop.stop_requested()) {
-        if (g_signals.load() > 0) {
-          clock.stop();
-          return;
-        }
-        std::this_thread::sleep_for(kWatchPeriod);
-      }
-    });
+    std::jthread watcher = service::stop_clock_on_signal(clock);
 
     const ais::StaticVoyageData voyage = leader::static_voyage_data(ship, 0, epoch_unix_ns);
     if (static_out->write(dds::to_dds(voyage))) {
@@ -321,7 +279,7 @@ int run_leader(int argc, char** argv) {
         stop_reason = "non_finite";
         break;
       }
-      if (g_signals.load() > 0 || !clock.sleep_until_scenario(t_ns)) {
+      if (service::signal_count() > 0 || !clock.sleep_until_scenario(t_ns)) {
         stop_reason = "signal";
         break;
       }
@@ -369,7 +327,7 @@ int run_leader(int argc, char** argv) {
       "stopped reason={} t_s={:.3f} reports_sent={} reports_rejected={} write_failed={} "
       "static_sent={} signals={}",
       stop_reason, last_t_s, counts.reports_sent, counts.reports_rejected, counts.write_failed,
-      counts.static_sent, g_signals.load());
+      counts.static_sent, service::signal_count());
   return code;
 }
 

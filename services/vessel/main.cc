@@ -60,6 +60,7 @@
 #include "common/sim/scenario_setup.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/fleet.h"
 #include "services/vessel/vessel_core.h"
 
 #ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
@@ -69,59 +70,28 @@
 namespace alongside {
 namespace {
 
-constexpr int kOk = 0;
-constexpr int kBadInput = 1;
-constexpr int kNonFinite = 2;
+using service::joined;
+using service::kBadInput;
+using service::kDefaultOriginLatDeg;
+using service::kDefaultOriginLonDeg;
+using service::kNonFinite;
+using service::kOk;
+using service::positive_up_to;
 
-constexpr const char* kCommandTopic = "alongside/thrust_command";
-constexpr const char* kStateTopic = "alongside/own_ship_state";
-constexpr const char* kStaticTopic = "alongside/static_voyage_data";
+constexpr const char* kCommandTopic = service::topics::kThrustCommand;
+constexpr const char* kStateTopic = service::topics::kOwnShipState;
+constexpr const char* kStaticTopic = service::topics::kStaticVoyageData;
 
 /// Defaults. The MMSI is fictitious (Norwegian MID 257), for simulation and tests only; the
 /// leader's default is 257000001.
-constexpr std::uint32_t kDefaultMmsi = 257'000'002;
+constexpr std::uint32_t kDefaultMmsi = service::kDefaultVesselMmsi;
 /// The WGS84 origin of the local NED plane: Trondheimsfjorden, off Trondheim (as the leader).
-constexpr double kDefaultOriginLatDeg = 63.45;
-constexpr double kDefaultOriginLonDeg = 10.38;
 /// Scenario seconds between status lines.
 constexpr std::int64_t kStatusPeriodNs = 10'000'000'000;
-/// How often the signal watcher looks at the flag (bounds the shutdown latency; no busy loop).
-constexpr std::chrono::milliseconds kWatchPeriod{20};
 
 using CommandReader = dds::Reader<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
 using StateWriter = dds::Writer<dds::OwnShipState, dds::OwnShipStatePubSubType>;
 using StaticWriter = dds::Writer<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
-
-// SIGINT/SIGTERM received so far; the handler does nothing else.
-std::atomic<int> g_signals{0};
-static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free int");
-extern "C" void on_signal(int /*sig*/) { g_signals.fetch_add(1); }
-
-/// Positive, finite and at most `max`.
-CLI::Validator positive_up_to(double max, const std::string& name) {
-  return CLI::Validator(
-      [max](std::string& in) -> std::string {
-        double v = 0.0;
-        try {
-          std::size_t used = 0;
-          v = std::stod(in, &used);
-          if (used != in.size()) return "not a number: " + in;
-        } catch (const std::exception&) {
-          return "not a number: " + in;
-        }
-        if (!std::isfinite(v) || !(v > 0.0) || v > max) {
-          return "must be in (0, " + std::to_string(max) + "], got " + in;
-        }
-        return {};
-      },
-      "(0, " + std::to_string(max) + "]", name);
-}
-
-std::string joined(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
-  return out.empty() ? "none" : out;
-}
 
 /// What the loop did, for the status and final lines.
 struct Counts {
@@ -229,10 +199,7 @@ int run_vessel(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  auto logger = spdlog::stderr_color_mt("alongside-vessel");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
-  spdlog::set_level(spdlog::level::from_str(log_level));
+  service::start_logging("alongside-vessel", log_level);
 
   // ---- config ------------------------------------------------------------------------------
   sim::SimulationSetup setup;
@@ -299,8 +266,7 @@ int run_vessel(int argc, char** argv) {
       setup.follower_thrust_limits ? "enabled" : "disabled", kCommandTopic, kStateTopic,
       kStaticTopic, log_level);
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  service::install_signal_handlers();
 
   Counts counts;
   std::string stop_reason = "duration";
@@ -356,15 +322,7 @@ int run_vessel(int argc, char** argv) {
 
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.
-    std::jthread watcher([&clock](std::stop_token stop) {
-      while (!stop.stop_requested()) {
-        if (g_signals.load() > 0) {
-          clock->stop();
-          return;
-        }
-        std::this_thread::sleep_for(kWatchPeriod);
-      }
-    });
+    std::jthread watcher = service::stop_clock_on_signal(*clock);
 
     const ais::StaticVoyageData voyage =
         vessel::static_voyage_data(ship, 0, clock->now_unix_ns() < 0 ? 0 : clock->now_unix_ns());
@@ -387,7 +345,7 @@ int run_vessel(int argc, char** argv) {
       const std::int64_t t_ns = k * period_ns;
       if (t_ns > end_ns) break;
       const double t_s = static_cast<double>(t_ns) * 1e-9;
-      if (g_signals.load() > 0 || !clock->sleep_until_scenario(t_ns)) {
+      if (service::signal_count() > 0 || !clock->sleep_until_scenario(t_ns)) {
         stop_reason = "signal";
         break;
       }
@@ -468,7 +426,8 @@ int run_vessel(int argc, char** argv) {
       "commands_invalid={} commands_old={} commands_expired={} stale_alarms={} signals={}",
       stop_reason, last_t_s, counts.states_sent, counts.states_rejected, counts.write_failed,
       counts.static_sent, commands.accepted, commands.other_mmsi, commands.non_finite,
-      commands.invalid, commands.old, commands.expired, counts.stale_alarms, g_signals.load());
+      commands.invalid, commands.old, commands.expired, counts.stale_alarms,
+      service::signal_count());
   return code;
 }
 

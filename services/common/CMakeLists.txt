@@ -1,0 +1,8 @@
+# alongside::service_common: the edge every fleet process shares (exit codes, topics, defaults,
+# CLI validators, logging, signal handling).
+add_library(alongside_service_common fleet.cc)
+add_library(alongside::service_common ALIAS alongside_service_common)
+target_include_directories(alongside_service_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(alongside_service_common PUBLIC alongside::scaled_clock CLI11::CLI11
+                                                      spdlog::spdlog)
+alongside_target_options(alongside_service_common)

@@ -1,0 +1,58 @@
+#pragma once
+// What every fleet process (alongside-leader, -vessel, -follower, -monitor) shares at its
+// edge: exit codes, topic names, the default identities and WGS84 origin, CLI validators,
+// logging set-up, and the SIGINT/SIGTERM path (the handler only counts; a watcher thread
+// wakes the scaled clock so the main loop ends cleanly).
+
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/dds/scaled_clock.h"
+
+namespace alongside::service {
+
+/// Exit codes: 0 done or signalled; 1 bad option, config or DDS start; 2 a non-finite state.
+inline constexpr int kOk = 0;
+inline constexpr int kBadInput = 1;
+inline constexpr int kNonFinite = 2;
+
+/// DDS topic names, one per IDL type.
+namespace topics {
+inline constexpr const char* kPositionReport = "alongside/position_report";
+inline constexpr const char* kStaticVoyageData = "alongside/static_voyage_data";
+inline constexpr const char* kOwnShipState = "alongside/own_ship_state";
+inline constexpr const char* kThrustCommand = "alongside/thrust_command";
+inline constexpr const char* kCoordinationStatus = "alongside/coordination_status";
+inline constexpr const char* kStationSetpoint = "alongside/station_setpoint";
+}  // namespace topics
+
+/// Fictitious MMSIs (Norwegian MID 257), for simulation and tests only.
+inline constexpr std::uint32_t kDefaultLeaderMmsi = 257'000'001;
+inline constexpr std::uint32_t kDefaultVesselMmsi = 257'000'002;
+/// The WGS84 origin of the local NED plane: Trondheimsfjorden, off Trondheim.
+inline constexpr double kDefaultOriginLatDeg = 63.45;
+inline constexpr double kDefaultOriginLonDeg = 10.38;
+
+/// A CLI11 check: a finite number in (0, max].
+CLI::Validator positive_up_to(double max, const std::string& name);
+
+/// "a,b,c", or "none" for an empty list (for key=value log lines).
+std::string joined(const std::vector<std::string>& items);
+
+/// spdlog to stderr as "<ISO time> <level> <name>: <message>" at `level`.
+void start_logging(const std::string& name, const std::string& level);
+
+/// Installs the SIGINT/SIGTERM handler (it only increments a lock-free counter).
+void install_signal_handlers();
+/// Signals received so far.
+int signal_count();
+/// A thread that calls clock.stop() once a signal has come (stop() is not async-signal-safe,
+/// so the handler cannot); it ends with the returned jthread (stop request + join).
+std::jthread stop_clock_on_signal(dds::ScaledClock& clock);
+
+}  // namespace alongside::service
