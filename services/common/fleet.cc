@@ -8,6 +8,9 @@
 #include <csignal>
 #include <stdexcept>
 
+#include "common/config/scenario_loader.h"
+#include "common/sim/scenario_setup.h"
+
 namespace alongside::service {
 namespace {
 
@@ -39,6 +42,40 @@ CLI::Validator positive_up_to(double max, const std::string& name) {
       "(0, " + std::to_string(max) + "]", name);
 }
 
+void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& default_profiles_file) {
+  app.add_option("--domain", o.domain, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--profiles", o.profiles,
+                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
+                     default_profiles_file + ")");
+  app.add_option("--time-scale", o.time_scale,
+                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
+                 "faster than real time)")
+      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
+      ->capture_default_str();
+  app.add_option("--duration-s", o.duration_s,
+                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
+                 "until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--epoch-unix-ns", o.epoch_unix_ns,
+                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
+                 "fleet so all processes agree on scenario time (default: now at start)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--origin-lat-deg", o.origin_lat_deg,
+                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
+                 "(default: off Trondheim)")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  app.add_option("--origin-lon-deg", o.origin_lon_deg,
+                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
+      ->check(CLI::Range(-180.0, 180.0))
+      ->capture_default_str();
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+}
+
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : ",") + s;
@@ -50,6 +87,28 @@ void start_logging(const std::string& name, const std::string& level) {
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");
   spdlog::set_level(spdlog::level::from_str(level));
+}
+
+std::optional<sim::SimulationSetup> load_ship_scenario(const std::string& scenario_arg,
+                                                       const std::vector<std::string>& overrides,
+                                                       const std::string& no_ships_reason) {
+  sim::SimulationSetup setup;
+  try {
+    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
+  } catch (const config::ConfigError& e) {
+    spdlog::error("scenario rejected: {}", e.what());
+    return std::nullopt;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
+    return std::nullopt;
+  }
+  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
+  if (setup.manipulator) {
+    spdlog::error("scenario {} rejected: a manipulator scenario has {}", setup.scenario_id,
+                  no_ships_reason);
+    return std::nullopt;
+  }
+  return setup;
 }
 
 void install_signal_handlers() {

@@ -8,11 +8,13 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "common/dds/scaled_clock.h"
+#include "common/sim/simulation.h"
 
 namespace alongside::service {
 
@@ -38,6 +40,23 @@ inline constexpr std::uint32_t kDefaultVesselMmsi = 257'000'002;
 inline constexpr double kDefaultOriginLatDeg = 63.45;
 inline constexpr double kDefaultOriginLonDeg = 10.38;
 
+/// The options every fleet process takes (besides --config and --set).
+struct FleetOptions {
+  int domain = 0;
+  std::string profiles;
+  double time_scale = 1.0;
+  std::optional<double> duration_s;
+  std::optional<std::int64_t> epoch_unix_ns;
+  double origin_lat_deg = kDefaultOriginLatDeg;
+  double origin_lon_deg = kDefaultOriginLonDeg;
+  std::string log_level = "info";
+};
+
+/// Registers --domain, --profiles, --time-scale, --duration-s, --epoch-unix-ns,
+/// --origin-lat-deg, --origin-lon-deg and --log-level on `app`, bound to `o`.
+/// @param default_profiles_file shown as the fallback of --profiles.
+void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& default_profiles_file);
+
 /// A CLI11 check: a finite number in (0, max].
 CLI::Validator positive_up_to(double max, const std::string& name);
 
@@ -46,6 +65,14 @@ std::string joined(const std::vector<std::string>& items);
 
 /// spdlog to stderr as "<ISO time> <level> <name>: <message>" at `level`.
 void start_logging(const std::string& name, const std::string& level);
+
+/// Loads the scenario (builtin id or file, with --set overrides) for a ship process. Errors are
+/// logged with file, line and field ("scenario rejected: ..."), and so is a manipulator
+/// scenario, which has no ships (`no_ships_reason` says what is missing, e.g. "no leader
+/// ship"). @return the setup, or nullopt after logging (exit kBadInput).
+std::optional<sim::SimulationSetup> load_ship_scenario(const std::string& scenario_arg,
+                                                       const std::vector<std::string>& overrides,
+                                                       const std::string& no_ships_reason);
 
 /// Installs the SIGINT/SIGTERM handler (it only increments a lock-free counter).
 void install_signal_handlers();

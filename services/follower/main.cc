@@ -154,18 +154,11 @@ int run_follower(int argc, char** argv) {
       "CoordinationStatus (alongside/coordination_status) over Fast DDS."};
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
-  int domain = 0;
-  std::string profiles;
-  double time_scale = 1.0;
-  std::optional<std::int64_t> epoch_opt;
+  service::FleetOptions fleet;
   std::optional<double> rate_opt;
   std::uint32_t leader_mmsi = kDefaultLeaderMmsi;
   std::uint32_t vessel_mmsi = kDefaultVesselMmsi;
-  double origin_lat_deg = kDefaultOriginLatDeg;
-  double origin_lon_deg = kDefaultOriginLonDeg;
   double status_rate_hz = 5.0;
-  std::optional<double> duration_opt;
-  std::string log_level = "info";
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -175,21 +168,7 @@ int run_follower(int argc, char** argv) {
   app.add_option("--set", overrides,
                  "Override one scenario field, e.g. --set reference.distance_m=2 (repeatable; "
                  "see alongside-sim --help-config)");
-  app.add_option("--domain", domain, "DDS domain id")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
-  app.add_option("--profiles", profiles,
-                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
-                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
-  app.add_option("--time-scale", time_scale,
-                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
-                 "faster than real time)")
-      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
-      ->capture_default_str();
-  app.add_option("--epoch-unix-ns", epoch_opt,
-                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
-                 "fleet (default: now)")
-      ->check(CLI::NonNegativeNumber);
+  service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
   app.add_option("--rate-hz", rate_opt,
                  "Control rate, per scenario second (default: the scenario's control_rate_hz)")
       ->check(positive_up_to(1000.0, "RATE"));
@@ -199,24 +178,8 @@ int run_follower(int argc, char** argv) {
   app.add_option("--vessel-mmsi", vessel_mmsi, "The own (supply) vessel's MMSI, 9 digits")
       ->check(CLI::Range(100'000'000U, 999'999'999U))
       ->capture_default_str();
-  app.add_option("--origin-lat-deg", origin_lat_deg,
-                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
-                 "(default: off Trondheim, as alongside-leader)")
-      ->check(CLI::Range(-90.0, 90.0))
-      ->capture_default_str();
-  app.add_option("--origin-lon-deg", origin_lon_deg,
-                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
-      ->check(CLI::Range(-180.0, 180.0))
-      ->capture_default_str();
   app.add_option("--status-rate-hz", status_rate_hz, "CoordinationStatus rate, per scenario second")
       ->check(positive_up_to(1000.0, "RATE"))
-      ->capture_default_str();
-  app.add_option("--duration-s", duration_opt,
-                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
-                 "until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -224,36 +187,25 @@ int run_follower(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  service::start_logging("alongside-follower", log_level);
+  service::start_logging("alongside-follower", fleet.log_level);
 
   // ---- config ------------------------------------------------------------------------------
-  sim::SimulationSetup setup;
-  try {
-    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
-  } catch (const config::ConfigError& e) {
-    spdlog::error("scenario rejected: {}", e.what());
-    return kBadInput;
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
-    return kBadInput;
-  }
-  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
-  if (setup.manipulator) {
-    spdlog::error("scenario {} rejected: a manipulator scenario has no vessels", setup.scenario_id);
-    return kBadInput;
-  }
+  const std::optional<sim::SimulationSetup> loaded =
+      service::load_ship_scenario(scenario_arg, overrides, "no vessels");
+  if (!loaded) return kBadInput;
+  const sim::SimulationSetup& setup = *loaded;
   if (leader_mmsi == vessel_mmsi) {
     spdlog::error("identity rejected: --leader-mmsi and --vessel-mmsi are both {}", leader_mmsi);
     return kBadInput;
   }
   const double rate_hz = rate_opt.value_or(setup.control_rate_hz);
-  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const double duration_s = fleet.duration_s.value_or(setup.duration_s);
   const follower::Identity ids{leader_mmsi, vessel_mmsi};
   const auto follower_id = static_cast<std::uint32_t>(::getpid());
   std::optional<ais::LocalNedFrame> frame;
   std::unique_ptr<control::CoordinationLaw> law;
   try {
-    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
     law = sim::make_coordination_law(setup);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
@@ -261,8 +213,8 @@ int run_follower(int argc, char** argv) {
   }
 
   dds::ParticipantOptions participant_options;
-  participant_options.domain_id = domain;
-  participant_options.profiles_file = profiles;
+  participant_options.domain_id = fleet.domain;
+  participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
   std::string profiles_file;
   try {
@@ -282,11 +234,11 @@ int run_follower(int argc, char** argv) {
       "epoch_unix_ns={} rate_hz={} period_ns={} status_rate_hz={} duration_s={} scheme={} "
       "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
       "origin_lon_deg={} command_valid_ns={} log_level={}",
-      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file, time_scale,
-      epoch_opt ? std::to_string(*epoch_opt) : "now", rate_hz, period_ns, status_rate_hz,
-      duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", law->scheme(),
-      law->feedback(), leader_mmsi, vessel_mmsi, follower_id, origin_lat_deg, origin_lon_deg,
-      follower::kCommandValidPeriods * period_ns, log_level);
+      scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
+      fleet.time_scale, fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz,
+      period_ns, status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
+      law->scheme(), law->feedback(), leader_mmsi, vessel_mmsi, follower_id, fleet.origin_lat_deg,
+      fleet.origin_lon_deg, follower::kCommandValidPeriods * period_ns, fleet.log_level);
 
   service::install_signal_handlers();
 
@@ -364,11 +316,11 @@ int run_follower(int argc, char** argv) {
 
     // Default epoch: now, once DDS is up, so step 0 is not already late.
     const std::int64_t epoch_unix_ns =
-        epoch_opt.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               std::chrono::system_clock::now().time_since_epoch())
-                               .count());
-    spdlog::info("clock epoch_unix_ns={} time_scale={}", epoch_unix_ns, time_scale);
-    dds::ScaledClock clock(time_scale,
+        fleet.epoch_unix_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                         std::chrono::system_clock::now().time_since_epoch())
+                                         .count());
+    spdlog::info("clock epoch_unix_ns={} time_scale={}", epoch_unix_ns, fleet.time_scale);
+    dds::ScaledClock clock(fleet.time_scale,
                            std::chrono::system_clock::time_point(
                                std::chrono::duration_cast<std::chrono::system_clock::duration>(
                                    std::chrono::nanoseconds(epoch_unix_ns))));

@@ -2,7 +2,7 @@
 add_library(alongside_leader_core leader_core.cc)
 add_library(alongside::leader_core ALIAS alongside_leader_core)
 target_include_directories(alongside_leader_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(alongside_leader_core PUBLIC alongside::sim alongside::ais)
+target_link_libraries(alongside_leader_core PUBLIC alongside::sim alongside::ais alongside::service_ship)
 alongside_target_options(alongside_leader_core)
 
 # alongside-leader: simulates the main ship and publishes its PositionReport and

@@ -13,6 +13,7 @@
 #include "common/model/plant.h"
 #include "common/model/vessel.h"
 #include "common/sim/simulation.h"
+#include "services/common/ship.h"
 
 namespace alongside::leader {
 
@@ -52,29 +53,16 @@ class LeaderTwin {
 };
 
 /// What the leader says about itself besides its motion.
-struct ShipIdentity {
-  std::uint32_t mmsi = 0;
-  std::string name;
-  std::string call_sign;
-};
+using ShipIdentity = service::ShipIdentity;
 
-/// The AIS class A position fix of the leader in state x, in SI / NED of `frame` (the
-/// local NED plane the scenario's coordinates live in):
-///   position       = frame.to_geodetic_2d([N, E])
-///   SOG            = |[N_dot, E_dot]|,  eta_dot_n = R(psi) nu_b
-///   COG            = atan2(E_dot, N_dot), rotated to true north at the ship (heading_at);
-///                    n/a below kCourseMinSpeedMps, where a course means nothing
-///   true heading   = psi, rotated to true north at the ship
-///   ROT            = r = nu_b[2] (rad/s, + to starboard)
-///   UTC second     = of source_time_ns
-/// Navigation status 0 (under way using engine), no special manoeuvre, high position
-/// accuracy (a simulated fix is exact), no RAIM.
+/// The AIS class A position fix of the leader in state x (service::position_fix, see
+/// services/common/ship.h), navigation status 0 (under way using engine).
 ais::PositionFix position_fix(const model::VesselState& x, const ais::LocalNedFrame& frame,
                               std::uint32_t mmsi, std::uint64_t sequence_number,
                               std::int64_t source_time_ns);
 
 /// Below this speed over ground (m/s) the course is reported n/a.
-inline constexpr double kCourseMinSpeedMps = 1e-4;
+inline constexpr double kCourseMinSpeedMps = service::kCourseMinSpeedMps;
 
 /// The leader's AIS message 5 (class A static and voyage data). Hull: Cybership III
 /// (vessel.h, the 1:30 model of the main ship: 2.27 m long, about 0.4 m beam) at full scale,

@@ -96,18 +96,11 @@ int run_leader(int argc, char** argv) {
       "StaticVoyageData (alongside/static_voyage_data) over Fast DDS."};
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
-  int domain = 0;
-  std::string profiles;
-  double time_scale = 1.0;
+  service::FleetOptions fleet;
   double rate_hz = 10.0;
   std::uint32_t mmsi = kDefaultMmsi;
   std::string name = "ALONGSIDE LEADER";
   std::string call_sign = "LEADER1";
-  double origin_lat_deg = kDefaultOriginLatDeg;
-  double origin_lon_deg = kDefaultOriginLonDeg;
-  std::optional<double> duration_opt;
-  std::optional<std::int64_t> epoch_opt;
-  std::string log_level = "info";
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -116,28 +109,10 @@ int run_leader(int argc, char** argv) {
   app.add_option("--set", overrides,
                  "Override one scenario field, e.g. --set leader.plan[0].sine.speed_m_s=0.2 "
                  "(repeatable; see alongside-sim --help-config)");
-  app.add_option("--domain", domain, "DDS domain id")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
-  app.add_option("--profiles", profiles,
-                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
-                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
-  app.add_option("--time-scale", time_scale,
-                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
-                 "faster than real time)")
-      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
-      ->capture_default_str();
+  service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
   app.add_option("--rate-hz", rate_hz, "PositionReport rate, per scenario second")
       ->check(positive_up_to(1000.0, "RATE"))
       ->capture_default_str();
-  app.add_option("--duration-s", duration_opt,
-                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
-                 "until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--epoch-unix-ns", epoch_opt,
-                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
-                 "fleet so all processes agree on scenario time (default: now at start)")
-      ->check(CLI::NonNegativeNumber);
   app.add_option("--mmsi", mmsi, "The leader's MMSI, 9 digits (default: a fictitious test MMSI)")
       ->check(CLI::Range(100'000'000U, 999'999'999U))
       ->capture_default_str();
@@ -148,44 +123,20 @@ int run_leader(int argc, char** argv) {
   app.add_option("--call-sign", call_sign,
                  "Call sign in StaticVoyageData: <= 7 characters of the AIS six-bit set")
       ->capture_default_str();
-  app.add_option("--origin-lat-deg", origin_lat_deg,
-                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
-                 "(default: off Trondheim)")
-      ->check(CLI::Range(-90.0, 90.0))
-      ->capture_default_str();
-  app.add_option("--origin-lon-deg", origin_lon_deg,
-                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
-      ->check(CLI::Range(-180.0, 180.0))
-      ->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
-      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  service::start_logging("alongside-leader", log_level);
+  service::start_logging("alongside-leader", fleet.log_level);
 
   // ---- config ------------------------------------------------------------------------------
-  sim::SimulationSetup setup;
-  try {
-    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
-  } catch (const config::ConfigError& e) {
-    spdlog::error("scenario rejected: {}", e.what());
-    return kBadInput;
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
-    return kBadInput;
-  }
-  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
-  if (setup.manipulator) {
-    spdlog::error("scenario {} rejected: a manipulator scenario has no leader ship",
-                  setup.scenario_id);
-    return kBadInput;
-  }
-  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const std::optional<sim::SimulationSetup> loaded =
+      service::load_ship_scenario(scenario_arg, overrides, "no leader ship");
+  if (!loaded) return kBadInput;
+  const sim::SimulationSetup& setup = *loaded;
+  const double duration_s = fleet.duration_s.value_or(setup.duration_s);
   const leader::ShipIdentity ship{mmsi, name, call_sign};
   if (const ais::Validation v = ais::validate(leader::static_voyage_data(ship, 0, 0)); !v) {
     spdlog::error("ship identity rejected: {}", v.error().message());
@@ -194,7 +145,7 @@ int run_leader(int argc, char** argv) {
   std::optional<ais::LocalNedFrame> frame;
   std::optional<leader::LeaderTwin> twin;
   try {
-    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
     twin.emplace(setup);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
@@ -202,8 +153,8 @@ int run_leader(int argc, char** argv) {
   }
 
   dds::ParticipantOptions participant_options;
-  participant_options.domain_id = domain;
-  participant_options.profiles_file = profiles;
+  participant_options.domain_id = fleet.domain;
+  participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
   std::string profiles_file;
   try {
@@ -221,10 +172,11 @@ int run_leader(int argc, char** argv) {
       "time_scale={} rate_hz={} period_ns={} duration_s={} plant_rate_hz={} mmsi={} name=\"{}\" "
       "call_sign=\"{}\" origin_lat_deg={} origin_lon_deg={} position_topic={} static_topic={} "
       "log_level={}",
-      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file,
-      participant_options.profile, time_scale, rate_hz, period_ns,
+      scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
+      participant_options.profile, fleet.time_scale, rate_hz, period_ns,
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
-      name, call_sign, origin_lat_deg, origin_lon_deg, kPositionTopic, kStaticTopic, log_level);
+      name, call_sign, fleet.origin_lat_deg, fleet.origin_lon_deg, kPositionTopic, kStaticTopic,
+      fleet.log_level);
 
   service::install_signal_handlers();
 
@@ -247,11 +199,11 @@ int run_leader(int argc, char** argv) {
     }
 
     const std::chrono::system_clock::time_point epoch =
-        epoch_opt ? std::chrono::system_clock::time_point(
-                        std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                            std::chrono::nanoseconds(*epoch_opt)))
-                  : std::chrono::system_clock::now();
-    dds::ScaledClock clock(time_scale, epoch);
+        fleet.epoch_unix_ns ? std::chrono::system_clock::time_point(
+                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                      std::chrono::nanoseconds(*fleet.epoch_unix_ns)))
+                            : std::chrono::system_clock::now();
+    dds::ScaledClock clock(fleet.time_scale, epoch);
     const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.

@@ -3,7 +3,7 @@
 add_library(alongside_vessel_core vessel_core.cc)
 add_library(alongside::vessel_core ALIAS alongside_vessel_core)
 target_include_directories(alongside_vessel_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(alongside_vessel_core PUBLIC alongside::sim alongside::ais)
+target_link_libraries(alongside_vessel_core PUBLIC alongside::sim alongside::ais alongside::service_ship)
 alongside_target_options(alongside_vessel_core)
 
 # alongside-vessel: simulates the supply vessel under ThrustCommands and publishes its

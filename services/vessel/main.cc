@@ -120,19 +120,12 @@ int run_vessel(int argc, char** argv) {
       "Fast DDS."};
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
-  int domain = 0;
-  std::string profiles;
-  double time_scale = 1.0;
+  service::FleetOptions fleet;
   double rate_hz = 50.0;
   std::uint32_t mmsi = kDefaultMmsi;
   std::string name = "ALONGSIDE SUPPLY";
   std::string call_sign = "SUPPLY1";
-  double origin_lat_deg = kDefaultOriginLatDeg;
-  double origin_lon_deg = kDefaultOriginLonDeg;
   double command_timeout_s = 0.5;
-  std::optional<double> duration_opt;
-  std::optional<std::int64_t> epoch_opt;
-  std::string log_level = "info";
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -142,28 +135,10 @@ int run_vessel(int argc, char** argv) {
   app.add_option("--set", overrides,
                  "Override one scenario field, e.g. --set follower.initial_velocity.surge_m_s=0.1 "
                  "(repeatable; see alongside-sim --help-config)");
-  app.add_option("--domain", domain, "DDS domain id")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
-  app.add_option("--profiles", profiles,
-                 "Fast DDS XML profiles file (default: $FASTDDS_DEFAULT_PROFILES_FILE, else " +
-                     std::string(ALONGSIDE_DEFAULT_PROFILES_FILE) + ")");
-  app.add_option("--time-scale", time_scale,
-                 "Scenario seconds per wall second on the shared scaled clock (10: ten times "
-                 "faster than real time)")
-      ->check(positive_up_to(dds::ScaledClock::kMaxTimeScale, "TIME_SCALE"))
-      ->capture_default_str();
+  service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
   app.add_option("--rate-hz", rate_hz, "OwnShipState rate, per scenario second")
       ->check(positive_up_to(1000.0, "RATE"))
       ->capture_default_str();
-  app.add_option("--duration-s", duration_opt,
-                 "Scenario seconds to run, then exit 0 (default: the scenario's duration_s; 0: "
-                 "until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--epoch-unix-ns", epoch_opt,
-                 "Wall-clock instant of scenario time 0, ns since the Unix epoch, shared by the "
-                 "fleet so all processes agree on scenario time (default: now at start)")
-      ->check(CLI::NonNegativeNumber);
   app.add_option("--mmsi", mmsi,
                  "The vessel's MMSI, 9 digits; only ThrustCommands for it are applied (default: "
                  "a fictitious test MMSI)")
@@ -176,22 +151,10 @@ int run_vessel(int argc, char** argv) {
   app.add_option("--call-sign", call_sign,
                  "Call sign in StaticVoyageData: <= 7 characters of the AIS six-bit set")
       ->capture_default_str();
-  app.add_option("--origin-lat-deg", origin_lat_deg,
-                 "WGS84 latitude of the local NED origin (the scenario's N = E = 0), deg "
-                 "(default: off Trondheim, as the leader)")
-      ->check(CLI::Range(-90.0, 90.0))
-      ->capture_default_str();
-  app.add_option("--origin-lon-deg", origin_lon_deg,
-                 "WGS84 longitude of the local NED origin, deg (default: off Trondheim)")
-      ->check(CLI::Range(-180.0, 180.0))
-      ->capture_default_str();
   app.add_option("--command-timeout-s", command_timeout_s,
                  "Scenario seconds without a fresh ThrustCommand before zero thrust and the "
                  "stale alarm")
       ->check(positive_up_to(3600.0, "TIMEOUT"))
-      ->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -199,39 +162,27 @@ int run_vessel(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  service::start_logging("alongside-vessel", log_level);
+  service::start_logging("alongside-vessel", fleet.log_level);
 
   // ---- config ------------------------------------------------------------------------------
-  sim::SimulationSetup setup;
-  try {
-    setup = sim::setup_from_config(config::load_scenario(scenario_arg, overrides));
-  } catch (const config::ConfigError& e) {
-    spdlog::error("scenario rejected: {}", e.what());
-    return kBadInput;
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("scenario {} rejected: {}", scenario_arg, e.what());
-    return kBadInput;
-  }
-  if (setup.scenario_id.empty()) setup.scenario_id = scenario_arg;
-  if (setup.manipulator) {
-    spdlog::error("scenario {} rejected: a manipulator scenario has no supply vessel",
-                  setup.scenario_id);
-    return kBadInput;
-  }
-  const double duration_s = duration_opt.value_or(setup.duration_s);
+  const std::optional<sim::SimulationSetup> loaded =
+      service::load_ship_scenario(scenario_arg, overrides, "no supply vessel");
+  if (!loaded) return kBadInput;
+  const sim::SimulationSetup& setup = *loaded;
+  const double duration_s = fleet.duration_s.value_or(setup.duration_s);
   const vessel::ShipIdentity ship{mmsi, name, call_sign};
   if (const ais::Validation v = ais::validate(vessel::static_voyage_data(ship, 0, 0)); !v) {
     spdlog::error("ship identity rejected: {}", v.error().message());
     return kBadInput;
   }
   const auto start_wall = std::chrono::system_clock::now();
-  const std::int64_t epoch_unix_ns = epoch_opt.value_or(
+  const std::int64_t epoch_unix_ns = fleet.epoch_unix_ns.value_or(
       std::chrono::duration_cast<std::chrono::nanoseconds>(start_wall.time_since_epoch()).count());
   const std::int64_t command_timeout_ns = std::llround(command_timeout_s * 1e9);
   Shared shared;
   std::optional<ais::LocalNedFrame> frame;
   try {
-    frame.emplace(ais::GeoPoint{origin_lat_deg, origin_lon_deg});
+    frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
     shared.twin.emplace(setup, mmsi, epoch_unix_ns, command_timeout_ns);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
@@ -239,8 +190,8 @@ int run_vessel(int argc, char** argv) {
   }
 
   dds::ParticipantOptions participant_options;
-  participant_options.domain_id = domain;
-  participant_options.profiles_file = profiles;
+  participant_options.domain_id = fleet.domain;
+  participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
   std::string profiles_file;
   try {
@@ -259,12 +210,12 @@ int run_vessel(int argc, char** argv) {
       "call_sign=\"{}\" origin_lat_deg={} origin_lon_deg={} command_timeout_s={} "
       "epoch_unix_ns={} thrust_limits={} command_topic={} state_topic={} static_topic={} "
       "log_level={}",
-      scenario_arg, setup.scenario_id, joined(overrides), domain, profiles_file,
-      participant_options.profile, time_scale, rate_hz, period_ns,
+      scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
+      participant_options.profile, fleet.time_scale, rate_hz, period_ns,
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
-      name, call_sign, origin_lat_deg, origin_lon_deg, command_timeout_s, epoch_unix_ns,
+      name, call_sign, fleet.origin_lat_deg, fleet.origin_lon_deg, command_timeout_s, epoch_unix_ns,
       setup.follower_thrust_limits ? "enabled" : "disabled", kCommandTopic, kStateTopic,
-      kStaticTopic, log_level);
+      kStaticTopic, fleet.log_level);
 
   service::install_signal_handlers();
 
@@ -274,9 +225,10 @@ int run_vessel(int argc, char** argv) {
   int code = kOk;
   std::optional<dds::ScaledClock> clock;
   try {
-    clock.emplace(time_scale, std::chrono::system_clock::time_point(
-                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                      std::chrono::nanoseconds(epoch_unix_ns))));
+    clock.emplace(fleet.time_scale,
+                  std::chrono::system_clock::time_point(
+                      std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                          std::chrono::nanoseconds(epoch_unix_ns))));
   } catch (const std::invalid_argument& e) {
     spdlog::error("clock rejected: {}", e.what());
     return kBadInput;

@@ -148,28 +148,9 @@ ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFra
                              std::uint32_t mmsi, std::uint64_t sequence_number,
                              std::int64_t source_time_ns, bool stale) {
   ais::OwnShipFix out;
-  ais::PositionFix& fix = out.position;
-  fix.mmsi = mmsi;
-  fix.ais_class = ais::AisClass::kA;
-  fix.sequence_number = sequence_number;
-  fix.source_time_ns = source_time_ns;
-  fix.navigation_status =
-      stale ? ais::NavigationStatus::kNotUnderCommand : ais::NavigationStatus::kUnderWayUsingEngine;
-  fix.rate_of_turn_radps = x.nu_b.z();
-  const Eigen::Vector3d eta_dot_n = x.eta_dot_n();
-  const double sog_mps = eta_dot_n.head<2>().norm();
-  fix.sog_mps = sog_mps;
-  fix.position_accuracy_high = true;
-  const ais::GeoPoint point = frame.to_geodetic_2d(x.eta_n.head<2>());
-  fix.position = point;
-  if (sog_mps >= kCourseMinSpeedMps) {
-    const double chi_frame_rad = std::atan2(eta_dot_n.y(), eta_dot_n.x());
-    fix.cog_rad = ais::wrap_rad_2pi(frame.heading_at(point, chi_frame_rad));
-  }
-  fix.heading_rad = ais::wrap_rad_2pi(frame.heading_at(point, x.eta_n.z()));
-  fix.utc_second = ais::utc_second_of(source_time_ns);
-  fix.special_manoeuvre = false;
-  fix.raim = false;
+  out.position = service::position_fix(x, frame, mmsi, sequence_number, source_time_ns,
+                                       stale ? ais::NavigationStatus::kNotUnderCommand
+                                             : ais::NavigationStatus::kUnderWayUsingEngine);
   out.velocity_uv_b_mps = x.nu_b.head<2>();
   out.yaw_rate_radps = x.nu_b.z();
   return out;
@@ -177,21 +158,9 @@ ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFra
 
 ais::StaticVoyageData static_voyage_data(const ShipIdentity& ship, std::uint64_t sequence_number,
                                          std::int64_t source_time_ns) {
-  ais::StaticVoyageData d;
-  d.mmsi = ship.mmsi;
-  d.ais_class = ais::AisClass::kA;
-  d.sequence_number = sequence_number;
-  d.source_time_ns = source_time_ns;
-  d.imo = 0;
-  d.call_sign = ship.call_sign;
-  d.name = ship.name;
-  d.ship_type = 90;
-  d.to_bow_m = 44;
-  d.to_stern_m = 44;
-  d.to_port_m = 10;
-  d.to_starboard_m = 10;
-  d.epfd_type = 1;
-  return d;
+  constexpr service::Hull kHull{
+      .ship_type = 90, .to_bow_m = 44, .to_stern_m = 44, .to_port_m = 10, .to_starboard_m = 10};
+  return service::static_voyage_data(ship, kHull, sequence_number, source_time_ns);
 }
 
 }  // namespace alongside::vessel

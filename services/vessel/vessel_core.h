@@ -20,6 +20,7 @@
 #include "common/model/plant.h"
 #include "common/model/vessel.h"
 #include "common/sim/simulation.h"
+#include "services/common/ship.h"
 
 namespace alongside::vessel {
 
@@ -125,11 +126,7 @@ ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFra
                              std::int64_t source_time_ns, bool stale);
 
 /// The vessel's identity in its static data.
-struct ShipIdentity {
-  std::uint32_t mmsi = 0;
-  std::string name;
-  std::string call_sign;
-};
+using ShipIdentity = service::ShipIdentity;
 
 /// The vessel's AIS message 5. Hull: Cybership II (vessel.h, the 1:70 supply-vessel model,
 /// 1.255 m long) at full scale, 1.255 m * 70 = 87.85 m ~ 88 m; beam assumed 0.29 m * 70 =
@@ -141,6 +138,6 @@ ais::StaticVoyageData static_voyage_data(const ShipIdentity& ship, std::uint64_t
                                          std::int64_t source_time_ns);
 
 /// Below this speed over ground (m/s) the course is reported n/a.
-inline constexpr double kCourseMinSpeedMps = 1e-4;
+inline constexpr double kCourseMinSpeedMps = service::kCourseMinSpeedMps;
 
 }  // namespace alongside::vessel
