@@ -109,9 +109,11 @@ struct ThrustCommand {
   std::uint64_t sequence_number = 0;
   std::int64_t source_time_ns = 0;
   std::int64_t valid_for_ns = 0;  ///< > 0
-  double force_x_n = 0.0;         ///< X, N
-  double force_y_n = 0.0;         ///< Y, N
-  double moment_z_nm = 0.0;       ///< N, N m
+  /// Source time of the newest leader PositionReport the estimate had; 0: none.
+  std::int64_t leader_report_time_ns = 0;
+  double force_x_n = 0.0;    ///< X, N
+  double force_y_n = 0.0;    ///< Y, N
+  double moment_z_nm = 0.0;  ///< N, N m
 
   bool operator==(const ThrustCommand&) const = default;
 };
@@ -158,10 +160,13 @@ struct CoordinationStatus {
   CoordinationMode mode = CoordinationMode::kUnspecified;
   Scheme scheme = Scheme::kUnspecified;
   Feedback feedback = Feedback::kUnspecified;
-  double along_error_m = 0.0;      ///< x - x_r along the leader's x (forward +)
-  double across_error_m = 0.0;     ///< x - x_r along the leader's y (starboard +)
-  double heading_error_rad = 0.0;  ///< psi - psi_r in [-pi, pi)
-  double leader_surge_mps = 0.0;   ///< estimated nu_m = [u, v, r]
+  double along_error_m = 0.0;                 ///< x - x_r along the leader's x (forward +)
+  double across_error_m = 0.0;                ///< x - x_r along the leader's y (starboard +)
+  double heading_error_rad = 0.0;             ///< psi - psi_r in [-pi, pi)
+  double reference_distance_m = 0.0;          ///< d of the station in force, >= 0
+  double reference_bearing_rad = 0.0;         ///< gamma, [-pi, pi]
+  double reference_heading_offset_rad = 0.0;  ///< alpha, [-pi, pi]
+  double leader_surge_mps = 0.0;              ///< estimated nu_m = [u, v, r]
   double leader_sway_mps = 0.0;
   double leader_yaw_rate_radps = 0.0;
   double report_age_s = 0.0;  ///< now - source time of the newest report used, >= 0
@@ -169,6 +174,13 @@ struct CoordinationStatus {
   std::uint64_t reports_received = 0;
   std::uint64_t reports_rejected = 0;
   std::uint64_t reports_lost = 0;
+  std::uint64_t own_states_received = 0;
+  std::uint64_t own_states_rejected = 0;
+  std::uint64_t own_states_lost = 0;
+  std::uint64_t setpoints_applied = 0;
+  std::uint64_t setpoints_refused = 0;   ///< valid, but the scheme refused it
+  std::uint64_t setpoints_rejected = 0;  ///< dropped at the gate (invalid, order, leader)
+  std::uint64_t commands_sent = 0;
   bool saturated_x = false;
   bool saturated_y = false;
   bool saturated_z = false;

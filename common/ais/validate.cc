@@ -275,6 +275,9 @@ Validation validate(const ThrustCommand& c) {
   if (c.valid_for_ns <= 0) {
     return FieldError{"ThrustCommand.valid_for_ns", static_cast<double>(c.valid_for_ns), "> 0 ns"};
   }
+  if (auto e = check_time("ThrustCommand.leader_report_time_ns", c.leader_report_time_ns)) {
+    return *e;
+  }
   if (auto e = check_finite("ThrustCommand.force_x_n", c.force_x_n)) return *e;
   if (auto e = check_finite("ThrustCommand.force_y_n", c.force_y_n)) return *e;
   if (auto e = check_finite("ThrustCommand.moment_z_nm", c.moment_z_nm)) return *e;
@@ -335,6 +338,18 @@ Validation validate(const CoordinationStatus& s) {
   if (auto e = check_finite("CoordinationStatus.across_error_m", s.across_error_m)) return *e;
   if (auto e = check_closed("CoordinationStatus.heading_error_rad", s.heading_error_rad, -kPi, kPi,
                             "[-pi, pi] rad")) {
+    return *e;
+  }
+  if (auto e = check_closed("CoordinationStatus.reference_distance_m", s.reference_distance_m, 0.0,
+                            1e4, "[0, 10000] m")) {
+    return *e;
+  }
+  if (auto e = check_closed("CoordinationStatus.reference_bearing_rad", s.reference_bearing_rad,
+                            -kPi, kPi, "[-pi, pi] rad")) {
+    return *e;
+  }
+  if (auto e = check_closed("CoordinationStatus.reference_heading_offset_rad",
+                            s.reference_heading_offset_rad, -kPi, kPi, "[-pi, pi] rad")) {
     return *e;
   }
   if (auto e = check_finite("CoordinationStatus.leader_surge_mps", s.leader_surge_mps)) return *e;

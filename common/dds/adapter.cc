@@ -166,6 +166,7 @@ ais::ThrustCommand to_plain(const ThrustCommand& msg) {
   p.sequence_number = msg.sequence_number();
   p.source_time_ns = msg.source_time_ns();
   p.valid_for_ns = msg.valid_for_ns();
+  p.leader_report_time_ns = msg.leader_report_time_ns();
   p.force_x_n = msg.force_x_n();
   p.force_y_n = msg.force_y_n();
   p.moment_z_nm = msg.moment_z_nm();
@@ -179,6 +180,7 @@ ThrustCommand to_dds(const ais::ThrustCommand& msg) {
   m.sequence_number(msg.sequence_number);
   m.source_time_ns(msg.source_time_ns);
   m.valid_for_ns(msg.valid_for_ns);
+  m.leader_report_time_ns(msg.leader_report_time_ns);
   m.force_x_n(msg.force_x_n);
   m.force_y_n(msg.force_y_n);
   m.moment_z_nm(msg.moment_z_nm);
@@ -226,6 +228,9 @@ ais::CoordinationStatus to_plain(const CoordinationStatus& msg) {
   p.along_error_m = msg.along_error_m();
   p.across_error_m = msg.across_error_m();
   p.heading_error_rad = msg.heading_error_rad();
+  p.reference_distance_m = msg.reference_distance_m();
+  p.reference_bearing_rad = msg.reference_bearing_rad();
+  p.reference_heading_offset_rad = msg.reference_heading_offset_rad();
   p.leader_surge_mps = msg.leader_surge_mps();
   p.leader_sway_mps = msg.leader_sway_mps();
   p.leader_yaw_rate_radps = msg.leader_yaw_rate_radps();
@@ -234,6 +239,13 @@ ais::CoordinationStatus to_plain(const CoordinationStatus& msg) {
   p.reports_received = msg.reports_received();
   p.reports_rejected = msg.reports_rejected();
   p.reports_lost = msg.reports_lost();
+  p.own_states_received = msg.own_states_received();
+  p.own_states_rejected = msg.own_states_rejected();
+  p.own_states_lost = msg.own_states_lost();
+  p.setpoints_applied = msg.setpoints_applied();
+  p.setpoints_refused = msg.setpoints_refused();
+  p.setpoints_rejected = msg.setpoints_rejected();
+  p.commands_sent = msg.commands_sent();
   p.saturated_x = msg.saturated_x();
   p.saturated_y = msg.saturated_y();
   p.saturated_z = msg.saturated_z();
@@ -254,6 +266,9 @@ CoordinationStatus to_dds(const ais::CoordinationStatus& msg) {
   m.along_error_m(msg.along_error_m);
   m.across_error_m(msg.across_error_m);
   m.heading_error_rad(msg.heading_error_rad);
+  m.reference_distance_m(msg.reference_distance_m);
+  m.reference_bearing_rad(msg.reference_bearing_rad);
+  m.reference_heading_offset_rad(msg.reference_heading_offset_rad);
   m.leader_surge_mps(msg.leader_surge_mps);
   m.leader_sway_mps(msg.leader_sway_mps);
   m.leader_yaw_rate_radps(msg.leader_yaw_rate_radps);
@@ -262,6 +277,13 @@ CoordinationStatus to_dds(const ais::CoordinationStatus& msg) {
   m.reports_received(msg.reports_received);
   m.reports_rejected(msg.reports_rejected);
   m.reports_lost(msg.reports_lost);
+  m.own_states_received(msg.own_states_received);
+  m.own_states_rejected(msg.own_states_rejected);
+  m.own_states_lost(msg.own_states_lost);
+  m.setpoints_applied(msg.setpoints_applied);
+  m.setpoints_refused(msg.setpoints_refused);
+  m.setpoints_rejected(msg.setpoints_rejected);
+  m.commands_sent(msg.commands_sent);
   m.saturated_x(msg.saturated_x);
   m.saturated_y(msg.saturated_y);
   m.saturated_z(msg.saturated_z);

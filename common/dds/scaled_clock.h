@@ -51,10 +51,10 @@ class ScaledClock {
   double time_scale() const { return time_scale_; }
   std::chrono::system_clock::time_point epoch() const { return epoch_; }
 
- private:
   /// The wall instant at which scenario time reaches scenario_ns (rounded up).
   std::chrono::system_clock::time_point wall_time_of(std::int64_t scenario_ns) const;
 
+ private:
   const double time_scale_;
   const std::chrono::system_clock::time_point epoch_;
   mutable std::mutex mutex_;

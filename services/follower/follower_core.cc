@@ -1,5 +1,6 @@
 #include "services/follower/follower_core.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -194,6 +195,36 @@ Assembly assemble(double t_s, const std::optional<LeaderFix>& leader_fresh, bool
   return a;
 }
 
+std::string_view between_samples_name(BetweenSamples b) {
+  return b == BetweenSamples::kHold ? "hold" : "extrapolate";
+}
+
+Eigen::Vector3d own_pose_at(const OwnFix& newest, const std::optional<OwnFix>& previous,
+                            std::int64_t time_ns) {
+  const double ahead_s = static_cast<double>(time_ns - newest.source_time_ns) * 1e-9;
+  if (!(ahead_s > 0.0)) return newest.eta_n;
+  if (newest.eta_dot_n) return newest.eta_n + *newest.eta_dot_n * ahead_s;
+  if (!previous || previous->source_time_ns >= newest.source_time_ns) return newest.eta_n;
+  const double span_s =
+      static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
+  Eigen::Vector3d delta = newest.eta_n - previous->eta_n;
+  delta.z() = model::wrap_to_pi(delta.z());
+  return newest.eta_n + delta * (ahead_s / span_s);
+}
+
+void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
+                     std::int64_t now_unix_ns, const std::optional<LeaderFix>& newest,
+                     const std::optional<LeaderFix>& previous, const OwnFix& own,
+                     const std::optional<OwnFix>& previous_own) {
+  if (mode == BetweenSamples::kHold) return;
+  m.follower_eta_n = own_pose_at(own, previous_own, now_unix_ns);
+  if (!newest || !previous || previous->source_time_ns >= newest->source_time_ns) return;
+  const auto interval_ns = static_cast<double>(newest->source_time_ns - previous->source_time_ns);
+  const auto age_ns = static_cast<double>(now_unix_ns - newest->source_time_ns);
+  if (age_ns > kExtrapolateIntervals * interval_ns) return;
+  m.leader_eta_n = leader_pose_at(*newest, previous, now_unix_ns);
+}
+
 LeaderFrameError leader_frame_error(const Eigen::Vector3d& e_n, double leader_heading_rad) {
   const double c = std::cos(leader_heading_rad), s = std::sin(leader_heading_rad);
   LeaderFrameError e;
@@ -214,19 +245,39 @@ Eigen::Vector3d leader_body_velocity(const Eigen::Vector3d& x_dot_r_hat_n,
   return rot.transpose() * x_dot_m_n;
 }
 
+std::int64_t command_valid_for_ns(std::int64_t control_period_ns, double min_valid_wall_s,
+                                  double time_scale) {
+  const std::int64_t by_periods = kCommandValidPeriods * control_period_ns;
+  const auto by_wall = static_cast<std::int64_t>(std::llround(min_valid_wall_s * time_scale * 1e9));
+  return std::max(by_periods, by_wall);
+}
+
 ais::ThrustCommand make_command(const Identity& ids, std::uint32_t follower_id,
                                 std::uint64_t sequence_number, std::int64_t source_time_ns,
-                                std::int64_t control_period_ns, const Eigen::Vector3d& tau_b) {
+                                std::int64_t valid_for_ns, std::int64_t leader_report_time_ns,
+                                const Eigen::Vector3d& tau_b) {
   ais::ThrustCommand c;
   c.vessel_mmsi = ids.vessel_mmsi;
   c.follower_id = follower_id;
   c.sequence_number = sequence_number;
   c.source_time_ns = source_time_ns;
-  c.valid_for_ns = kCommandValidPeriods * control_period_ns;
+  c.valid_for_ns = valid_for_ns;
+  c.leader_report_time_ns = leader_report_time_ns;
   c.force_x_n = tau_b.x();
   c.force_y_n = tau_b.y();
   c.moment_z_nm = tau_b.z();
   return c;
+}
+
+Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<LeaderFix>& previous,
+                               std::int64_t time_ns) {
+  if (!previous || previous->source_time_ns >= newest.source_time_ns) return newest.eta_n;
+  const double span_s =
+      static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
+  const double ahead_s = static_cast<double>(time_ns - newest.source_time_ns) * 1e-9;
+  Eigen::Vector3d delta = newest.eta_n - previous->eta_n;
+  delta.z() = model::wrap_to_pi(delta.z());
+  return newest.eta_n + delta * (ahead_s / span_s);
 }
 
 ais::CoordinationMode mode_for(bool have_command, double report_age_s) {
@@ -288,9 +339,14 @@ ais::CoordinationStatus make_status(const StatusInput& in) {
   s.mode = in.mode;
   s.scheme = to_ais(in.scheme);
   s.feedback = to_ais(in.feedback);
+  s.reference_distance_m = in.offset.distance_m;
+  s.reference_bearing_rad = in.offset.bearing_rad;
+  s.reference_heading_offset_rad = in.offset.heading_offset_rad;
   if (in.own && in.newest_leader) {
-    const Eigen::Vector3d x_r = control::reference_pose(in.newest_leader->eta_n, in.offset);
-    const LeaderFrameError e = leader_frame_error(in.own->eta_n - x_r, in.newest_leader->eta_n.z());
+    const Eigen::Vector3d x_m =
+        leader_pose_at(*in.newest_leader, in.previous_leader, in.own->source_time_ns);
+    const Eigen::Vector3d x_r = control::reference_pose(x_m, in.offset);
+    const LeaderFrameError e = leader_frame_error(in.own->eta_n - x_r, x_m.z());
     s.along_error_m = e.along_m;
     s.across_error_m = e.across_m;
     s.heading_error_rad = e.heading_rad;
@@ -314,6 +370,15 @@ ais::CoordinationStatus make_status(const StatusInput& in) {
     s.reports_rejected = in.leader_counts->errors();
     s.reports_lost = in.leader_counts->lost;
   }
+  if (in.own_counts) {
+    s.own_states_received = in.own_counts->accepted;
+    s.own_states_rejected = in.own_counts->errors();
+    s.own_states_lost = in.own_counts->lost;
+  }
+  if (in.setpoint_counts) s.setpoints_rejected = in.setpoint_counts->errors();
+  s.setpoints_applied = in.setpoints_applied;
+  s.setpoints_refused = in.setpoints_refused;
+  s.commands_sent = in.commands_sent;
   s.saturated_x = in.saturated[0];
   s.saturated_y = in.saturated[1];
   s.saturated_z = in.saturated[2];

@@ -143,6 +143,37 @@ struct Assembly {
 Assembly assemble(double t_s, const std::optional<LeaderFix>& leader_fresh, bool leader_seen,
                   const std::optional<OwnFix>& own, sim::Feedback feedback);
 
+/// What a control step does between samples.
+enum class BetweenSamples : std::uint8_t {
+  /// The thesis's discrete form: a leader report is used at the step after it arrives and the
+  /// scheme predicts (zero innovation) at the others; the own fix is held.
+  kHold,
+  /// Dead reckoning on the sample times (the default): the leader pose and the own fix are
+  /// brought to the step's time by leader_pose_at() / own_pose_at(), the leader's for at most
+  /// kExtrapolateIntervals report intervals past its newest report (then kHold's prediction).
+  /// The observers were designed for a measurement at every step; 10 Hz AIS reports with zero
+  /// innovation at 9 of 10 steps of a 100 Hz loop cut the effective observer gain tenfold,
+  /// and with output feedback (t3.3) that is enough to lose the formation by metres.
+  kExtrapolate,
+};
+inline constexpr double kExtrapolateIntervals = 2.0;
+std::string_view between_samples_name(BetweenSamples b);  ///< "hold", "extrapolate"
+
+/// Applies `mode` to a step's measurements at scenario Unix time now_unix_ns: kExtrapolate
+/// replaces the leader pose with leader_pose_at(newest, previous, now) while
+/// now - newest.t <= kExtrapolateIntervals (newest.t - previous.t) (and leaves it as it is
+/// otherwise), and the follower pose with own_pose_at(own, previous_own, now).
+void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
+                     std::int64_t now_unix_ns, const std::optional<LeaderFix>& newest,
+                     const std::optional<LeaderFix>& previous, const OwnFix& own,
+                     const std::optional<OwnFix>& previous_own);
+
+/// The own pose at time_ns: from the fix's measured NED velocity when it has one, else
+/// linearly from the two newest fixes (heading unwrapped), else the fix. Never backwards in
+/// time (time_ns before the fix: the fix).
+Eigen::Vector3d own_pose_at(const OwnFix& newest, const std::optional<OwnFix>& previous,
+                            std::int64_t time_ns);
+
 /// x - x_r in the leader's body frame.
 struct LeaderFrameError {
   double along_m = 0.0;      ///< forward +
@@ -158,12 +189,25 @@ Eigen::Vector3d leader_body_velocity(const Eigen::Vector3d& x_dot_r_hat_n,
                                      double leader_heading_rad,
                                      const control::ReferenceOffset& offset);
 
-/// Control periods a ThrustCommand stays valid: valid_for_ns = kCommandValidPeriods * period.
+/// How long a ThrustCommand stays valid, in scenario ns: at least kCommandValidPeriods control
+/// periods, and at least `min_valid_wall_s` of wall time (min_valid_wall_s * time_scale in
+/// scenario time), so that on a scaled clock the window does not shrink below what a loaded
+/// machine's scheduling and transport need (3 periods at 100 Hz and time scale 10 are 3 ms).
 inline constexpr std::int64_t kCommandValidPeriods = 3;
+std::int64_t command_valid_for_ns(std::int64_t control_period_ns, double min_valid_wall_s,
+                                  double time_scale);
 
+/// @param leader_report_time_ns source time of the newest leader report the estimate had.
 ais::ThrustCommand make_command(const Identity& ids, std::uint32_t follower_id,
                                 std::uint64_t sequence_number, std::int64_t source_time_ns,
-                                std::int64_t control_period_ns, const Eigen::Vector3d& tau_b);
+                                std::int64_t valid_for_ns, std::int64_t leader_report_time_ns,
+                                const Eigen::Vector3d& tau_b);
+
+/// The leader's pose at `time_ns`, extrapolated (or interpolated) linearly from its two newest
+/// fixes, heading unwrapped between them (so it may leave [0, 2 pi)); the newest fix alone
+/// when there is no previous one or the two have the same time.
+Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<LeaderFix>& previous,
+                               std::int64_t time_ns);
 
 /// Modes by the age of the newest leader report: coordinating up to kPredictAfterS,
 /// predicting up to kSafeAfterS, safe beyond (the follower then stops commanding and the
@@ -207,12 +251,21 @@ struct StatusInput {
   sim::Feedback feedback = sim::Feedback::kState;
   /// The last step's command, if a step ran; its estimates give the leader velocity.
   std::optional<control::CoordinationCommand> command;
-  /// The newest accepted fixes: the errors are measured, e = x - reference_pose(x_m, offset)
-  /// (not the scheme's predicted error between reports).
+  /// The newest accepted fixes: the errors are measured, e = x - reference_pose(x_m(t_own),
+  /// offset) with x_m(t_own) = leader_pose_at(newest, previous, own time) (not the scheme's
+  /// predicted error between reports).
   std::optional<LeaderFix> newest_leader;
+  /// The accepted fix before newest_leader: the leader's pose is brought to the own fix's
+  /// time with leader_pose_at() so that the error is not biased by the reports' age.
+  std::optional<LeaderFix> previous_leader;
   std::optional<OwnFix> own;
   control::ReferenceOffset offset;
   const StreamCounts* leader_counts = nullptr;
+  const StreamCounts* own_counts = nullptr;
+  const StreamCounts* setpoint_counts = nullptr;
+  std::uint64_t setpoints_applied = 0;
+  std::uint64_t setpoints_refused = 0;
+  std::uint64_t commands_sent = 0;
   double report_rate_hz = 0.0;
   std::array<bool, 3> saturated{};
   double saturation_fraction = 0.0;

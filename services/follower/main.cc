@@ -20,7 +20,11 @@
 // never reaches the scheme. Control step k runs at scenario time t_k = k / rate_hz on the
 // ScaledClock: the newest own-ship fix and, if one came since the last step, the newest leader
 // report, go to CoordinationLaw::step(); the body-frame thrust goes out as ThrustCommand k
-// (source_time_ns = epoch + t_k, valid for kCommandValidPeriods = 3 control periods). No
+// (source_time_ns = epoch + t_k, valid for the larger of 3 control periods and
+// --command-valid-wall-ms of wall time, leader_report_time_ns = the newest report's source
+// time). A step due at the time of the next leader report (the leader publishes on the same
+// scenario grid) waits up to --report-grace-ms (at most half a period) for it, so the report
+// is used at once rather than one control period later. No
 // command before both a leader report and an own-ship state (state feedback: with body
 // velocity) arrived, and none in safe mode (newest report older than kSafeAfterS = 10 s).
 //
@@ -33,12 +37,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -95,6 +102,7 @@ using OwnStateReader = dds::Reader<dds::OwnShipState, dds::OwnShipStatePubSubTyp
 using SetpointReader = dds::Reader<dds::StationSetpoint, dds::StationSetpointPubSubType>;
 using CommandWriter = dds::Writer<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
 using StatusWriter = dds::Writer<dds::CoordinationStatus, dds::CoordinationStatusPubSubType>;
+using StatusReader = dds::Reader<dds::CoordinationStatus, dds::CoordinationStatusPubSubType>;
 
 std::string counts_kv(const std::string& prefix, const follower::StreamCounts& c) {
   std::string out = prefix + "_accepted=" + std::to_string(c.accepted) + " " + prefix +
@@ -113,11 +121,17 @@ struct Inbox {
   follower::SampleGate gate;
   follower::SetpointGate setpoints;
   follower::LinkTracker link;
-  std::optional<follower::LeaderFix> newest_leader;  ///< newest accepted
-  std::optional<follower::LeaderFix> fresh_leader;   ///< accepted, not yet used by a step
+  std::optional<follower::LeaderFix> newest_leader;    ///< newest accepted
+  std::optional<follower::LeaderFix> previous_leader;  ///< the accepted one before it
+  std::optional<follower::LeaderFix> fresh_leader;     ///< accepted, not yet used by a step
   std::optional<follower::OwnFix> own;
+  std::optional<follower::OwnFix> previous_own;
   std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> pending_setpoints;
   bool leader_burst = false, own_burst = false, setpoint_burst = false;
+  /// Notified when a leader report is accepted (the control step may be waiting for it).
+  std::condition_variable leader_arrived;
+  /// Other follower instances seen publishing CoordinationStatus for the own vessel.
+  std::vector<std::uint32_t> other_followers;
 
   Inbox(const ais::LocalNedFrame& frame, follower::Identity ids)
       : gate(frame, ids), setpoints(ids) {}
@@ -159,6 +173,9 @@ int run_follower(int argc, char** argv) {
   std::uint32_t leader_mmsi = kDefaultLeaderMmsi;
   std::uint32_t vessel_mmsi = kDefaultVesselMmsi;
   double status_rate_hz = 5.0;
+  double command_valid_wall_ms = 100.0;
+  double report_grace_ms = 5.0;
+  follower::BetweenSamples between = follower::BetweenSamples::kExtrapolate;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -181,6 +198,28 @@ int run_follower(int argc, char** argv) {
   app.add_option("--status-rate-hz", status_rate_hz, "CoordinationStatus rate, per scenario second")
       ->check(positive_up_to(1000.0, "RATE"))
       ->capture_default_str();
+  app.add_option("--command-valid-wall-ms", command_valid_wall_ms,
+                 "Least validity of a ThrustCommand in wall-clock ms (the window is the larger of "
+                 "3 control periods and this, in scenario time this times --time-scale)")
+      ->check(positive_up_to(10'000.0, "MS"))
+      ->capture_default_str();
+  app.add_option("--report-grace-ms", report_grace_ms,
+                 "Wall-clock ms a control step waits for a leader report that is due at its "
+                 "time (reports and steps share the scenario clock), at most half a control "
+                 "period; 0: never wait")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  app.add_option("--between-samples", between,
+                 "Control steps between samples: extrapolate (dead-reckon the leader's reports, "
+                 "for at most 2 report intervals, and the own fix to the step's time) or hold "
+                 "(the thesis's discrete form: a report is used once, the scheme predicts in "
+                 "between; loses t3.3's formation with 10 Hz reports)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, follower::BetweenSamples>{
+              {"extrapolate", follower::BetweenSamples::kExtrapolate},
+              {"hold", follower::BetweenSamples::kHold}},
+          CLI::ignore_case))
+      ->default_str("extrapolate");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -227,24 +266,32 @@ int run_follower(int argc, char** argv) {
   const std::int64_t period_ns = std::llround(1e9 / rate_hz);
   const double dt_s = static_cast<double>(period_ns) * 1e-9;
   const std::int64_t status_period_ns = std::llround(1e9 / status_rate_hz);
+  const std::int64_t valid_for_ns =
+      follower::command_valid_for_ns(period_ns, command_valid_wall_ms * 1e-3, fleet.time_scale);
+  // Wall-clock wait for a due report: the grace, but at most half a control period.
+  const auto grace_wall = std::chrono::nanoseconds(std::min<std::int64_t>(
+      std::llround(report_grace_ms * 1e6),
+      std::llround(0.5 * static_cast<double>(period_ns) / fleet.time_scale)));
   const std::int64_t end_ns =
       duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
   spdlog::info(
       "start config={} scenario={} overrides={} domain={} profiles={} time_scale={} "
       "epoch_unix_ns={} rate_hz={} period_ns={} status_rate_hz={} duration_s={} scheme={} "
       "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
-      "origin_lon_deg={} command_valid_ns={} log_level={}",
+      "origin_lon_deg={} command_valid_ns={} report_grace_wall_ns={} between_samples={} "
+      "log_level={}",
       scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
       fleet.time_scale, fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz,
       period_ns, status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
       law->scheme(), law->feedback(), leader_mmsi, vessel_mmsi, follower_id, fleet.origin_lat_deg,
-      fleet.origin_lon_deg, follower::kCommandValidPeriods * period_ns, fleet.log_level);
+      fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
+      follower::between_samples_name(between), fleet.log_level);
 
   service::install_signal_handlers();
 
   Inbox inbox(*frame, ids);
   std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0, steps = 0;
-  std::uint64_t setpoints_applied = 0, setpoints_refused = 0;
+  std::uint64_t setpoints_applied = 0, setpoints_refused = 0, report_waits = 0;
   std::string stop_reason = "duration";
   double last_t_s = 0.0;
   int code = kOk;
@@ -256,6 +303,7 @@ int run_follower(int argc, char** argv) {
     std::optional<PositionReader> position_in;
     std::optional<OwnStateReader> own_in;
     std::optional<SetpointReader> setpoint_in;
+    std::optional<StatusReader> status_in;
     try {
       participant.emplace(participant_options);
       command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
@@ -270,9 +318,11 @@ int run_follower(int argc, char** argv) {
                               if (inbox.leader_burst)
                                 spdlog::info("{} samples valid again", kPositionTopic);
                               inbox.leader_burst = false;
+                              inbox.previous_leader = inbox.newest_leader;
                               inbox.newest_leader = v.value;
                               inbox.fresh_leader = v.value;
                               inbox.link.on_report(v.value->source_time_ns);
+                              inbox.leader_arrived.notify_one();
                             } else {
                               log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
                                          inbox.leader_burst, inbox.gate.leader_counts());
@@ -288,6 +338,7 @@ int run_follower(int argc, char** argv) {
                            spdlog::info("{} samples valid again", kOwnStateTopic);
                          }
                          inbox.own_burst = false;
+                         inbox.previous_own = inbox.own;
                          inbox.own = v.value;
                        } else {
                          log_reject(kOwnStateTopic, v, plain.position.mmsi,
@@ -308,6 +359,22 @@ int run_follower(int argc, char** argv) {
               log_reject(kSetpointTopic, v, plain.vessel_mmsi, plain.sequence_number,
                          inbox.setpoint_burst, inbox.setpoints.counts());
             }
+          }));
+      // A second follower for the own vessel: two controllers would fight over one ship. Its
+      // CoordinationStatus gives it away; reported once per instance (the vessel refuses its
+      // commands while ours are fresh).
+      status_in.emplace(
+          *participant, kStatusTopic, "coordination_status_reader",
+          StatusReader::Callback([&inbox, &ids, follower_id](const dds::CoordinationStatus& msg) {
+            if (msg.vessel_mmsi() != ids.vessel_mmsi || msg.follower_id() == follower_id) return;
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            auto& seen = inbox.other_followers;
+            if (std::find(seen.begin(), seen.end(), msg.follower_id()) != seen.end()) return;
+            seen.push_back(msg.follower_id());
+            spdlog::error(
+                "second follower for vessel_mmsi={} other_follower_id={} own_follower_id={} "
+                "(two controllers for one ship; stop one)",
+                ids.vessel_mmsi, msg.follower_id(), follower_id);
           }));
     } catch (const dds::DdsError& e) {
       spdlog::error("dds start failed: {}", e.what());
@@ -352,14 +419,34 @@ int run_follower(int argc, char** argv) {
 
       // ---- take what arrived -----------------------------------------------------------------
       follower::Assembly assembly;
-      std::optional<follower::LeaderFix> newest_leader;
+      std::optional<follower::LeaderFix> newest_leader, previous_leader;
       std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> setpoints;
       {
-        std::lock_guard<std::mutex> lock(inbox.mutex);
+        std::unique_lock<std::mutex> lock(inbox.mutex);
+        // A report due at this step's time (the leader publishes on the same scenario grid)
+        // may be microseconds away: wait for it, briefly, rather than a whole control period.
+        const double report_rate_hz = inbox.link.report_rate_hz();
+        if (grace_wall.count() > 0 && !inbox.fresh_leader && inbox.newest_leader &&
+            report_rate_hz > 0.0) {
+          const std::int64_t due_unix_ns =
+              inbox.newest_leader->source_time_ns + std::llround(1e9 / report_rate_hz);
+          if (due_unix_ns <= now_unix_ns + period_ns / 2 &&
+              due_unix_ns > now_unix_ns - period_ns / 2) {
+            ++report_waits;
+            inbox.leader_arrived.wait_for(lock, grace_wall,
+                                          [&inbox] { return inbox.fresh_leader.has_value(); });
+          }
+        }
         assembly = follower::assemble(t_s, inbox.fresh_leader, inbox.newest_leader.has_value(),
                                       inbox.own, setup.feedback);
-        if (assembly.measurements) inbox.fresh_leader.reset();
+        if (assembly.measurements) {
+          inbox.fresh_leader.reset();
+          follower::between_samples(*assembly.measurements, between, now_unix_ns,
+                                    inbox.newest_leader, inbox.previous_leader, *inbox.own,
+                                    inbox.previous_own);
+        }
         newest_leader = inbox.newest_leader;
+        previous_leader = inbox.previous_leader;
         setpoints.swap(inbox.pending_setpoints);
       }
       for (const auto& [msg, offset] : setpoints) {
@@ -445,9 +532,9 @@ int run_follower(int argc, char** argv) {
         mode = new_mode;
       }
       if (assembly.measurements && mode != ais::CoordinationMode::kSafe) {
-        const ais::ThrustCommand cmd =
-            follower::make_command(ids, follower_id, static_cast<std::uint64_t>(k), now_unix_ns,
-                                   period_ns, last_command->tau_b);
+        const ais::ThrustCommand cmd = follower::make_command(
+            ids, follower_id, static_cast<std::uint64_t>(k), now_unix_ns, valid_for_ns,
+            newest_leader ? newest_leader->source_time_ns : 0, last_command->tau_b);
         if (command_out->write(dds::to_dds(cmd))) {
           ++commands_sent;
           write_burst = false;
@@ -473,13 +560,19 @@ int run_follower(int argc, char** argv) {
         in.feedback = setup.feedback;
         in.command = last_command;
         in.newest_leader = newest_leader;
+        in.previous_leader = previous_leader;
         in.offset = law->front_end().reference();
+        in.setpoints_applied = setpoints_applied;
+        in.setpoints_refused = setpoints_refused;
+        in.commands_sent = commands_sent;
         in.saturated = last_saturated;
         ais::CoordinationStatus status;
         {
           std::lock_guard<std::mutex> lock(inbox.mutex);
           in.own = inbox.own;
           in.leader_counts = &inbox.gate.leader_counts();
+          in.own_counts = &inbox.gate.own_counts();
+          in.setpoint_counts = &inbox.setpoints.counts();
           in.report_rate_hz = inbox.link.report_rate_hz();
           in.saturation_fraction = inbox.link.saturation_fraction();
           status = follower::make_status(in);
@@ -509,13 +602,13 @@ int run_follower(int argc, char** argv) {
   spdlog::info(
       "stopped reason={} t_s={:.3f} steps={} commands_sent={} status_sent={} write_failed={} "
       "{} {} setpoints_accepted={} setpoints_invalid={} setpoints_other_vessel={} "
-      "setpoints_applied={} setpoints_refused={} signals={}",
+      "setpoints_applied={} setpoints_refused={} report_waits={} other_followers={} signals={}",
       stop_reason, last_t_s, steps, commands_sent, status_sent, write_failed,
       counts_kv("reports", inbox.gate.leader_counts()),
       counts_kv("own_states", inbox.gate.own_counts()), inbox.setpoints.counts().accepted,
       inbox.setpoints.counts().of(follower::Reject::kInvalid),
       inbox.setpoints.counts().of(follower::Reject::kOtherVessel), setpoints_applied,
-      setpoints_refused, service::signal_count());
+      setpoints_refused, report_waits, inbox.other_followers.size(), service::signal_count());
   return code;
 }
 

@@ -36,11 +36,13 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -107,7 +109,13 @@ struct Shared {
   std::mutex mutex;
   std::optional<vessel::VesselTwin> twin;
   /// Per drop reason: inside a burst (logged once until a command is accepted again).
-  bool in_burst[6] = {false, false, false, false, false, false};
+  bool in_burst[7] = {false, false, false, false, false, false, false};
+  /// Follower instances refused as a second controller, each reported once.
+  std::vector<std::uint32_t> other_followers;
+  /// --latency-log: one row per leader report that reached the plant through a command.
+  std::ofstream latency_log;
+  std::int64_t last_logged_report_ns = 0;
+  std::uint64_t latency_rows = 0;
 };
 
 }  // namespace
@@ -126,6 +134,7 @@ int run_vessel(int argc, char** argv) {
   std::string name = "ALONGSIDE SUPPLY";
   std::string call_sign = "SUPPLY1";
   double command_timeout_s = 0.5;
+  std::string latency_log_path;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -156,6 +165,10 @@ int run_vessel(int argc, char** argv) {
                  "stale alarm")
       ->check(positive_up_to(3600.0, "TIMEOUT"))
       ->capture_default_str();
+  app.add_option("--latency-log", latency_log_path,
+                 "Write a CSV row per leader report whose command reached this process: "
+                 "leader report source time -> command arrival, in wall-clock ns (the latency "
+                 "benchmark's pipeline figure; tests/bench/latency_bench.sh)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -180,6 +193,15 @@ int run_vessel(int argc, char** argv) {
       std::chrono::duration_cast<std::chrono::nanoseconds>(start_wall.time_since_epoch()).count());
   const std::int64_t command_timeout_ns = std::llround(command_timeout_s * 1e9);
   Shared shared;
+  if (!latency_log_path.empty()) {
+    shared.latency_log.open(latency_log_path, std::ios::out | std::ios::trunc);
+    if (!shared.latency_log) {
+      spdlog::error("--latency-log {} cannot be written", latency_log_path);
+      return kBadInput;
+    }
+    shared.latency_log << "sequence_number,leader_report_time_ns,command_source_time_ns,"
+                          "arrival_unix_ns,report_to_arrival_wall_ns\n";
+  }
   std::optional<ais::LocalNedFrame> frame;
   try {
     frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
@@ -235,13 +257,41 @@ int run_vessel(int argc, char** argv) {
   }
   {
     // Judges every command on the Fast DDS listener thread, under the shared mutex.
-    auto on_command = [&shared, &clock](const dds::ThrustCommand& msg) {
+    auto on_command = [&shared, &clock, epoch_unix_ns](const dds::ThrustCommand& msg) {
       const ais::ThrustCommand c = dds::to_plain(msg);
+      const auto arrival = std::chrono::system_clock::now();
       const std::int64_t now_ns = clock->now_ns();
       std::lock_guard<std::mutex> lock(shared.mutex);
       const vessel::CommandVerdict v = shared.twin->offer(c, now_ns);
       if (v == vessel::CommandVerdict::kAccepted) {
         for (bool& b : shared.in_burst) b = false;
+        // The first command computed with a new leader report: report source time (scenario
+        // time, Unix ns) -> the wall instant it happened -> arrival here.
+        if (shared.latency_log.is_open() && c.leader_report_time_ns > 0 &&
+            c.leader_report_time_ns != shared.last_logged_report_ns) {
+          shared.last_logged_report_ns = c.leader_report_time_ns;
+          const auto report_wall = clock->wall_time_of(c.leader_report_time_ns - epoch_unix_ns);
+          const std::int64_t latency_ns =
+              std::chrono::duration_cast<std::chrono::nanoseconds>(arrival - report_wall).count();
+          shared.latency_log << c.sequence_number << ',' << c.leader_report_time_ns << ','
+                             << c.source_time_ns << ','
+                             << std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    arrival.time_since_epoch())
+                                    .count()
+                             << ',' << latency_ns << '\n';
+          ++shared.latency_rows;
+        }
+        return;
+      }
+      if (v == vessel::CommandVerdict::kOtherFollower) {
+        auto& seen = shared.other_followers;
+        if (std::find(seen.begin(), seen.end(), c.follower_id) == seen.end()) {
+          seen.push_back(c.follower_id);
+          spdlog::error(
+              "second follower commanding vessel_mmsi={} follower_id={} in_command_follower_id={} "
+              "(its commands are refused while the one in command is fresh)",
+              c.vessel_mmsi, c.follower_id, shared.twin->command()->follower_id);
+        }
         return;
       }
       bool& in_burst = shared.in_burst[static_cast<int>(v)];
@@ -375,11 +425,12 @@ int run_vessel(int argc, char** argv) {
   spdlog::info(
       "stopped reason={} t_s={:.3f} states_sent={} states_rejected={} write_failed={} "
       "static_sent={} commands_accepted={} commands_other_mmsi={} commands_non_finite={} "
-      "commands_invalid={} commands_old={} commands_expired={} stale_alarms={} signals={}",
+      "commands_invalid={} commands_old={} commands_expired={} commands_other_follower={} "
+      "stale_alarms={} latency_rows={} signals={}",
       stop_reason, last_t_s, counts.states_sent, counts.states_rejected, counts.write_failed,
       counts.static_sent, commands.accepted, commands.other_mmsi, commands.non_finite,
-      commands.invalid, commands.old, commands.expired, counts.stale_alarms,
-      service::signal_count());
+      commands.invalid, commands.old, commands.expired, commands.other_follower,
+      counts.stale_alarms, shared.latency_rows, service::signal_count());
   return code;
 }
 

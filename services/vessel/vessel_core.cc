@@ -53,6 +53,8 @@ const char* verdict_name(CommandVerdict v) {
       return "old";
     case CommandVerdict::kExpired:
       return "expired";
+    case CommandVerdict::kOtherFollower:
+      return "other_follower";
   }
   return "unknown";
 }
@@ -80,6 +82,8 @@ CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_n
     v = CommandVerdict::kNonFinite;
   } else if (!ais::validate(c)) {
     v = CommandVerdict::kInvalid;
+  } else if (command_ && c.follower_id != command_->follower_id && fresh_at(now_ns)) {
+    v = CommandVerdict::kOtherFollower;
   } else if (command_ && std::tie(c.source_time_ns, c.sequence_number) <=
                              std::tie(command_->source_time_ns, command_->sequence_number)) {
     v = CommandVerdict::kOld;
@@ -106,17 +110,22 @@ CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_n
     case CommandVerdict::kExpired:
       ++counts_.expired;
       break;
+    case CommandVerdict::kOtherFollower:
+      ++counts_.other_follower;
+      break;
   }
   return v;
 }
 
+bool VesselTwin::fresh_at(std::int64_t t_ns) const {
+  if (!command_) return false;
+  const std::int64_t source_ns = command_->source_time_ns - epoch_unix_ns_;
+  return t_ns - source_ns <= command_timeout_ns_ && t_ns < source_ns + command_->valid_for_ns;
+}
+
 AppliedThrust VesselTwin::thrust_at(std::int64_t t_ns) const {
   AppliedThrust out;
-  if (!command_) return out;
-  const std::int64_t source_ns = command_->source_time_ns - epoch_unix_ns_;
-  if (t_ns - source_ns > command_timeout_ns_ || t_ns >= source_ns + command_->valid_for_ns) {
-    return out;
-  }
+  if (!fresh_at(t_ns)) return out;
   out.stale = false;
   out.tau_b = Eigen::Vector3d(command_->force_x_n, command_->force_y_n, command_->moment_z_nm);
   if (limits_) out.saturated = model::saturate(out.tau_b, *limits_);

@@ -27,12 +27,15 @@ namespace alongside::vessel {
 /// What offer() did with a ThrustCommand. Everything but kAccepted is a drop.
 enum class CommandVerdict {
   kAccepted,
-  kOtherMmsi,  ///< vessel_mmsi is not this vessel's
-  kNonFinite,  ///< a non-finite force or moment
-  kInvalid,    ///< other validate() failures (validity window <= 0, negative source time)
-  kOld,        ///< not newer than the newest applied, by (source time, sequence): duplicate or
-               ///< out of order
-  kExpired,    ///< source_time_ns + valid_for_ns already passed when it arrived
+  kOtherMmsi,      ///< vessel_mmsi is not this vessel's
+  kNonFinite,      ///< a non-finite force or moment
+  kInvalid,        ///< other validate() failures (validity window <= 0, negative source time)
+  kOld,            ///< not newer than the newest applied, by (source time, sequence): duplicate or
+                   ///< out of order
+  kExpired,        ///< source_time_ns + valid_for_ns already passed when it arrived
+  kOtherFollower,  ///< from another follower instance while the one in command is fresh: two
+                   ///< controllers for one ship (reported); a handover needs the first to
+                   ///< go stale
 };
 
 /// Stable lower-case name of a verdict, for logs ("accepted", "other_mmsi", ...).
@@ -46,7 +49,10 @@ struct CommandCounts {
   std::uint64_t invalid = 0;
   std::uint64_t old = 0;
   std::uint64_t expired = 0;
-  std::uint64_t dropped() const { return other_mmsi + non_finite + invalid + old + expired; }
+  std::uint64_t other_follower = 0;
+  std::uint64_t dropped() const {
+    return other_mmsi + non_finite + invalid + old + expired + other_follower;
+  }
 };
 
 /// The thrust in force at one scenario time.
@@ -69,9 +75,10 @@ struct AppliedThrust {
 /// Otherwise zero thrust and stale (also before the first command). A command applies to the
 /// plant steps integrated after it was offered.
 ///
-/// Acceptance (offer()), in this order: own MMSI, finite fields, validate(), newer than the
-/// newest accepted by (source_time_ns, sequence_number) lexicographically, and validity
-/// window not over at the arrival time.
+/// Acceptance (offer()), in this order: own MMSI, finite fields, validate(), the follower in
+/// command (a command from another follower_id is refused while the newest accepted one is
+/// still fresh at the arrival time), newer than the newest accepted by (source_time_ns,
+/// sequence_number) lexicographically, and validity window not over at the arrival time.
 class VesselTwin {
  public:
   /// @throws std::invalid_argument if plant_rate_hz is not finite and > 0, or
@@ -85,6 +92,8 @@ class VesselTwin {
 
   /// The thrust the plant gets at scenario time t_ns.
   AppliedThrust thrust_at(std::int64_t t_ns) const;
+  /// Whether the command in force is fresh at scenario time t_ns (see thrust_at).
+  bool fresh_at(std::int64_t t_ns) const;
 
   /// Integrates whole plant steps up to the last one at or before t_s (>= time_s()).
   void advance_to(double t_s);

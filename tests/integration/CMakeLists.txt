@@ -39,3 +39,26 @@ target_compile_definitions(follower_process_test PRIVATE
   ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(follower_process_test alongside-follower)
+
+# alongside-fleet: the real launcher starting the real leader, vessel and follower (found in
+# the build tree next to it) from a deployment file the test writes, on a test-unique domain.
+alongside_add_gtest(fleet_process_test
+  SOURCES fleet_process_test.cc
+  LABELS integration)
+target_compile_definitions(fleet_process_test PRIVATE
+  ALONGSIDE_FLEET_BIN="$<TARGET_FILE:alongside-fleet>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(fleet_process_test alongside-fleet alongside-leader alongside-vessel
+  alongside-follower)
+
+# alongside-monitor: the real process on a test-unique domain; the test plays the leader, the
+# vessel and two followers with real DDS writers and reads the JSON Lines status stream.
+alongside_add_gtest(monitor_process_test
+  SOURCES monitor_process_test.cc
+  LIBS alongside::config alongside::ais alongside::dds alongside::dds_runtime
+    alongside::scaled_clock nlohmann_json::nlohmann_json
+  LABELS integration)
+target_compile_definitions(monitor_process_test PRIVATE
+  ALONGSIDE_MONITOR_BIN="$<TARGET_FILE:alongside-monitor>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(monitor_process_test alongside-monitor)

@@ -28,6 +28,7 @@
 #include "common/dds/scaled_clock.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "tests/common/test_domain.h"
 #include "tests/integration/process.h"
 
 namespace alongside {
@@ -55,10 +56,8 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-/// A domain no other test process uses at the same time (leader_process_test: pid % 200 + 10,
-/// vessel_process_test: + 20, dds_runtime_test: pid % 233); pids of concurrently running tests
-/// differ.
-int test_domain() { return static_cast<int>(::getpid() % 200 + 30); }
+/// A DDS domain no other test process holds while this one runs (tests/common/test_domain.h).
+int test_domain() { return testing::test_domain(); }
 
 std::vector<std::string> follower_args(std::vector<std::string> extra) {
   extra.insert(extra.begin(), ALONGSIDE_FOLLOWER_BIN);
@@ -205,7 +204,13 @@ TEST(FollowerProcess, CommandsTowardsTheReferenceDropsBadReportsAndStopsOnSigter
     EXPECT_EQ(c.vessel_mmsi, kVesselMmsi);
     ASSERT_TRUE(std::isfinite(c.force_x_n) && std::isfinite(c.force_y_n) &&
                 std::isfinite(c.moment_z_nm));
-    EXPECT_EQ(c.valid_for_ns, 3 * kControlPeriodNs);
+    // The larger of 3 control periods (30 ms) and the default 100 ms of wall time, which at
+    // time scale 10 is 1 s of scenario time.
+    EXPECT_EQ(c.valid_for_ns,
+              std::max<std::int64_t>(3 * kControlPeriodNs, std::llround(0.1 * kTimeScale * 1e9)));
+    // The newest report the step had (this test stamps its reports off the scenario grid).
+    EXPECT_GT(c.leader_report_time_ns, 0);
+    EXPECT_LT(std::abs(c.leader_report_time_ns - c.source_time_ns), 1'000'000'000);
     // Command k is step k of the control grid on the shared epoch.
     EXPECT_NEAR(
         static_cast<double>(c.source_time_ns - epoch_ns -
@@ -253,7 +258,8 @@ TEST(FollowerProcess, HelpListsEveryOption) {
   const std::string out = follower.stdout_text();
   for (const char* option :
        {"--config", "--set", "--domain", "--profiles", "--time-scale", "--epoch-unix-ns",
-        "--rate-hz", "--leader-mmsi", "--vessel-mmsi", "--origin-lat-deg", "--origin-lon-deg",
+        "--command-valid-wall-ms", "--report-grace-ms", "--between-samples", "--rate-hz",
+        "--leader-mmsi", "--vessel-mmsi", "--origin-lat-deg", "--origin-lon-deg",
         "--status-rate-hz", "--duration-s", "--log-level", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }

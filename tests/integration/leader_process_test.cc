@@ -26,6 +26,7 @@
 #include "common/sim/scenario_setup.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "tests/common/test_domain.h"
 #include "tests/integration/process.h"
 
 namespace alongside {
@@ -49,8 +50,8 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-/// A domain no other test process uses at the same time (dds_runtime_test uses pid % 233).
-int test_domain() { return static_cast<int>(::getpid() % 200 + 10); }
+/// A DDS domain no other test process holds while this one runs (tests/common/test_domain.h).
+int test_domain() { return testing::test_domain(); }
 
 dds::ParticipantOptions participant_options() {
   dds::ParticipantOptions o;

@@ -26,6 +26,7 @@
 #include "common/dds/scaled_clock.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "tests/common/test_domain.h"
 #include "tests/integration/process.h"
 
 namespace alongside {
@@ -53,9 +54,8 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-/// A domain no other test process uses at the same time (leader_process_test uses
-/// pid % 200 + 10, dds_runtime_test pid % 233; pids differ between test processes).
-int test_domain() { return static_cast<int>(::getpid() % 200 + 20); }
+/// A DDS domain no other test process holds while this one runs (tests/common/test_domain.h).
+int test_domain() { return testing::test_domain(); }
 
 dds::ParticipantOptions participant_options() {
   dds::ParticipantOptions o;
@@ -250,7 +250,7 @@ TEST(VesselProcess, HelpListsEveryOption) {
   for (const char* option :
        {"--config", "--set", "--domain", "--profiles", "--time-scale", "--rate-hz", "--duration-s",
         "--epoch-unix-ns", "--mmsi", "--name", "--call-sign", "--origin-lat-deg",
-        "--origin-lon-deg", "--command-timeout-s", "--log-level", "--help"}) {
+        "--origin-lon-deg", "--command-timeout-s", "--latency-log", "--log-level", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

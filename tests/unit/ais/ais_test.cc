@@ -373,8 +373,11 @@ TEST(AisStaticTest, HullGeometryFromAntennaOffsets) {
 // ---- Link messages (SI) -----------------------------------------------------------------------
 
 TEST(AisLinkValidateTest, ThrustSetpointStatus) {
-  ThrustCommand c{257'000'002, 1, 7, 1'000, 200'000'000, 10.0, -2.0, 0.5};
+  ThrustCommand c{257'000'002, 1, 7, 1'000, 200'000'000, 900, 10.0, -2.0, 0.5};
   EXPECT_TRUE(validate(c).ok());
+  c.leader_report_time_ns = -1;
+  EXPECT_EQ(validate(c).error().field, "ThrustCommand.leader_report_time_ns");
+  c.leader_report_time_ns = 900;
   c.valid_for_ns = 0;
   EXPECT_EQ(validate(c).error().field, "ThrustCommand.valid_for_ns");
   c.valid_for_ns = 1;
@@ -410,6 +413,12 @@ TEST(AisLinkValidateTest, ThrustSetpointStatus) {
   st.mode = CoordinationMode::kSafe;
   st.report_age_s = kInf;
   EXPECT_EQ(validate(st).error().field, "CoordinationStatus.report_age_s");
+  st.report_age_s = 0.0;
+  st.reference_bearing_rad = kNan;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.reference_bearing_rad");
+  st.reference_bearing_rad = 0.0;
+  st.reference_distance_m = -0.5;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.reference_distance_m");
 }
 
 // ---- Unit conversions -------------------------------------------------------------------------

@@ -101,8 +101,15 @@ ais::OwnShipState plain_own_ship() {
 }
 
 ais::ThrustCommand plain_thrust() {
-  return {257'000'002, 7,    123'456'789'012ULL, 1'700'000'000'000'000'002, 250'000'000, 12.5,
-          -3.75,       0.625};
+  return {257'000'002,
+          7,
+          123'456'789'012ULL,
+          1'700'000'000'000'000'002,
+          250'000'000,
+          1'699'999'999'900'000'001,
+          12.5,
+          -3.75,
+          0.625};
 }
 
 ais::StationSetpoint plain_setpoint() {
@@ -130,6 +137,9 @@ ais::CoordinationStatus plain_status() {
   s.along_error_m = 0.5;
   s.across_error_m = -0.25;
   s.heading_error_rad = 0.0625;
+  s.reference_distance_m = 40.0;
+  s.reference_bearing_rad = -1.5707963267948966;
+  s.reference_heading_offset_rad = 0.03125;
   s.leader_surge_mps = 5.5;
   s.leader_sway_mps = 0.125;
   s.leader_yaw_rate_radps = -0.01;
@@ -138,6 +148,13 @@ ais::CoordinationStatus plain_status() {
   s.reports_received = 1000;
   s.reports_rejected = 3;
   s.reports_lost = 17;
+  s.own_states_received = 2000;
+  s.own_states_rejected = 4;
+  s.own_states_lost = 5;
+  s.setpoints_applied = 6;
+  s.setpoints_refused = 7;
+  s.setpoints_rejected = 8;
+  s.commands_sent = 30'000;
   s.saturated_x = true;
   s.saturated_y = false;
   s.saturated_z = true;

@@ -19,6 +19,7 @@
 #include "common/dds/runtime.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "tests/common/test_domain.h"
 
 namespace alongside::dds {
 namespace {
@@ -34,8 +35,8 @@ using ThrustReader = Reader<ThrustCommand, ThrustCommandPubSubType>;
 constexpr milliseconds kMatchDeadline = seconds(10);
 constexpr milliseconds kSampleDeadline = seconds(5);
 
-/// A domain id in 0..232 unique to this test process (one test per process under ctest).
-int test_domain() { return static_cast<int>(::getpid() % 233); }
+/// A DDS domain no other test process holds while this one runs (tests/common/test_domain.h).
+int test_domain() { return testing::test_domain(); }
 
 ParticipantOptions options(const std::string& profile = "alongside_participant") {
   ParticipantOptions o;

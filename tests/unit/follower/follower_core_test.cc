@@ -239,12 +239,73 @@ TEST(Assemble, DrivesTheSimulatorsSchemeTowardsTheReference) {
   EXPECT_NEAR(e.along_m, 0.0, 1e-3);
 }
 
+TEST(Builders, CommandValidityIsAtLeastTheWallWindowOnAScaledClock) {
+  // 100 Hz: 3 periods = 30 ms; 100 ms of wall time at time scale 10 = 1 s of scenario time.
+  EXPECT_EQ(command_valid_for_ns(10'000'000, 0.1, 10.0), 1'000'000'000);
+  EXPECT_EQ(command_valid_for_ns(10'000'000, 0.1, 1.0), 100'000'000);
+  EXPECT_EQ(command_valid_for_ns(10'000'000, 0.001, 1.0), 30'000'000);
+  EXPECT_EQ(command_valid_for_ns(10'000'000, 0.001, 0.5), 30'000'000);
+}
+
+TEST(LeaderPose, ExtrapolatesLinearlyFromTheTwoNewestFixesAcrossNorth) {
+  LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 2.0 * std::numbers::pi - 0.1)};
+  LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.01, 0.1)};    // heading +0.2 rad
+  const Eigen::Vector3d at = leader_pose_at(newest, prev, 1'150'000'000);  // half a span ahead
+  EXPECT_NEAR(at.x(), 0.03, 1e-12);
+  EXPECT_NEAR(at.y(), 0.015, 1e-12);
+  EXPECT_NEAR(at.z(), 0.2, 1e-12);  // unwrapped across north, not -pi
+  const Eigen::Vector3d between = leader_pose_at(newest, prev, 1'050'000'000);
+  EXPECT_NEAR(between.x(), 0.01, 1e-12);
+  EXPECT_NEAR(between.z(), 0.0, 1e-12);
+  EXPECT_EQ(leader_pose_at(newest, std::nullopt, 2'000'000'000), newest.eta_n);
+  EXPECT_EQ(leader_pose_at(newest, newest, 2'000'000'000), newest.eta_n);
+}
+
+TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeForTwoIntervals) {
+  const LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 0.5)};
+  const LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.0, 0.5)};  // 0.2 m/s north
+  OwnFix own{7, 1'180'000'000, Eigen::Vector3d(1.0, 1.0, 0.5), Eigen::Vector3d(0.1, 0.0, 0.0)};
+  const std::optional<OwnFix> no_previous_own;
+
+  control::CoordinationMeasurements m;
+  m.follower_eta_n = own.eta_n;
+  between_samples(m, BetweenSamples::kExtrapolate, 1'200'000'000, newest, prev, own,
+                  no_previous_own);
+  ASSERT_TRUE(m.leader_eta_n.has_value());
+  EXPECT_NEAR(m.leader_eta_n->x(), 0.04, 1e-12);    // one interval ahead
+  EXPECT_NEAR(m.follower_eta_n.x(), 1.002, 1e-12);  // 20 ms at the measured 0.1 m/s
+
+  // Past two report intervals the scheme predicts on its own: no leader measurement.
+  control::CoordinationMeasurements late;
+  between_samples(late, BetweenSamples::kExtrapolate, 1'300'000'001, newest, prev, own,
+                  no_previous_own);
+  EXPECT_FALSE(late.leader_eta_n.has_value());
+
+  // Hold changes nothing.
+  control::CoordinationMeasurements held;
+  held.follower_eta_n = own.eta_n;
+  between_samples(held, BetweenSamples::kHold, 1'200'000'000, newest, prev, own, no_previous_own);
+  EXPECT_FALSE(held.leader_eta_n.has_value());
+  EXPECT_EQ(held.follower_eta_n, own.eta_n);
+  EXPECT_EQ(between_samples_name(BetweenSamples::kHold), "hold");
+}
+
+TEST(BetweenSamples, OwnPoseWithoutVelocityUsesTheTwoNewestFixesAndNeverGoesBack) {
+  const OwnFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 0.1), std::nullopt};
+  const OwnFix newest{2, 1'020'000'000, Eigen::Vector3d(0.0, 0.004, 0.1), std::nullopt};
+  EXPECT_NEAR(own_pose_at(newest, prev, 1'030'000'000).y(), 0.006, 1e-12);
+  EXPECT_EQ(own_pose_at(newest, prev, 1'010'000'000), newest.eta_n);
+  EXPECT_EQ(own_pose_at(newest, std::nullopt, 1'030'000'000), newest.eta_n);
+}
+
 TEST(Builders, CommandAndStatusPassValidation) {
   const ais::ThrustCommand c =
-      make_command(kIds, 7, 12, 5'000'000'000, 10'000'000, Eigen::Vector3d(1, -2, 0.5));
+      make_command(kIds, 7, 12, 5'000'000'000, command_valid_for_ns(10'000'000, 0.001, 1.0),
+                   4'900'000'000, Eigen::Vector3d(1, -2, 0.5));
   EXPECT_TRUE(ais::validate(c).ok());
   EXPECT_EQ(c.vessel_mmsi, kIds.vessel_mmsi);
-  EXPECT_EQ(c.valid_for_ns, 30'000'000);
+  EXPECT_EQ(c.valid_for_ns, 30'000'000);  // 3 periods beat 1 ms of wall time
+  EXPECT_EQ(c.leader_report_time_ns, 4'900'000'000);
   EXPECT_DOUBLE_EQ(c.force_y_n, -2.0);
 
   StreamCounts counts;

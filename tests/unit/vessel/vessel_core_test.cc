@@ -98,6 +98,27 @@ TEST(VesselTwin, DroppedCommandsDoNotChangeTheThrust) {
   EXPECT_EQ(a.tau_b, Eigen::Vector3d(1.0, 0.5, -0.25));
 }
 
+TEST(VesselTwin, RefusesASecondFollowerWhileTheOneInCommandIsFreshThenHandsOver) {
+  VesselTwin twin(t51(), kMmsi, kEpochNs, kTimeoutNs);
+  ASSERT_EQ(twin.offer(command(1, 0, 1.0, 100'000'000), 0), CommandVerdict::kAccepted);
+  ais::ThrustCommand intruder = command(2, 10'000'000, 9.0, 100'000'000);
+  intruder.follower_id = 2;
+  EXPECT_EQ(twin.offer(intruder, 10'000'000), CommandVerdict::kOtherFollower);
+  EXPECT_EQ(twin.counts().other_follower, 1U);
+  EXPECT_EQ(twin.counts().dropped(), 1U);
+  EXPECT_DOUBLE_EQ(twin.thrust_at(20'000'000).tau_b.x(), 1.0);  // follower 1 still in command
+  // Follower 1 goes quiet; once its command is stale, follower 2 may take over.
+  ASSERT_FALSE(twin.fresh_at(100'000'000));
+  intruder.sequence_number = 3;
+  intruder.source_time_ns = kEpochNs + 150'000'000;
+  EXPECT_EQ(twin.offer(intruder, 150'000'000), CommandVerdict::kAccepted);
+  EXPECT_DOUBLE_EQ(twin.thrust_at(160'000'000).tau_b.x(), 9.0);
+  // ... and then follower 1 is the second one.
+  EXPECT_EQ(twin.offer(command(4, 170'000'000, 1.0, 100'000'000), 170'000'000),
+            CommandVerdict::kOtherFollower);
+  EXPECT_STREQ(verdict_name(CommandVerdict::kOtherFollower), "other_follower");
+}
+
 TEST(VesselTwin, StaleBeforeTheFirstCommandAfterTheTimeoutAndAfterTheWindow) {
   VesselTwin twin(t51(), kMmsi, kEpochNs, kTimeoutNs);
   AppliedThrust a = twin.thrust_at(0);

@@ -1,0 +1,333 @@
+#pragma once
+// The logic of alongside-monitor, apart from its DDS shell (style.md "Math apart from
+// middleware"): per-topic acceptance and counts (ais::validate, expected MMSIs, sequence gaps,
+// bursts of invalid samples), the fleet picture (leader, vessel, follower, commands), the
+// monitor's own formation measurement, the alarms, and the two renderings of a Snapshot (one
+// JSON Lines object; the terminal summary). Eigen, ais, control and sim only; no DDS, no
+// logging, no clock: every call takes the monitor's "now" (scenario time as ns since the Unix
+// epoch, ScaledClock::now_unix_ns()) from the caller, and log lines come back as LogEvents.
+//
+// Formation measurement, independent of the follower's self-report (CoordinationStatus): for
+// each accepted OwnShipState with position and heading, at its source time t,
+//   x_m(t)  leader pose interpolated linearly between the two accepted leader reports that
+//           bracket t (heading unwrapped between them); if t is after the newest report,
+//           extrapolated from the two newest by at most one report period (newest - previous);
+//           a state further ahead is held (up to kPendingStates) until the report that
+//           brackets it arrives (a late leader report on a loaded host), then interpolated;
+//           otherwise (older than the history, no leader report) skipped and counted
+//   x_r     = x_m + R(psi_m) [d cos(gamma), d sin(gamma), 0],  psi_r = psi_m + alpha
+//           (reference vehicle, thesis Sec. 2.2.5, App. B; control::reference_pose), with
+//           (d, gamma, alpha) from the newest CoordinationStatus's reference_* fields, else the
+//           scenario's `reference`
+//   e_n     = x - x_r (NED: [N m, E m, psi rad])
+//   [along, across] = R(psi_m)^T [e_N, e_E]   (leader body frame: x forward, y starboard, m)
+//   heading = wrap_to_pi(e_psi) (rad, [-pi, pi)),  position error |e| = |[e_N, e_E]| (m)
+// Statistics over the states with t >= epoch + steady_from_s: count, rms and max |e|,
+// max |heading|.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "common/ais/local_ned_frame.h"
+#include "common/ais/messages.h"
+#include "common/control/reference_vehicle.h"
+
+namespace alongside::monitor {
+
+/// The six topics, in the order of the JSON object and the display table.
+enum class Topic : std::uint8_t {
+  kPositionReport = 0,
+  kStaticVoyageData,
+  kOwnShipState,
+  kThrustCommand,
+  kCoordinationStatus,
+  kStationSetpoint,
+};
+inline constexpr std::size_t kTopicCount = 6;
+/// "position_report", "static_voyage_data", "own_ship_state", "thrust_command",
+/// "coordination_status", "station_setpoint": the JSON keys.
+std::string_view topic_key(Topic topic);
+
+/// Follower instances seen within this many scenario seconds count as present (second
+/// follower alarm, commands.followers); so do unexpected MMSIs for their alarm.
+inline constexpr double kPresenceWindowS = 5.0;
+/// Leader reports kept for the interpolation.
+inline constexpr std::size_t kLeaderHistory = 64;
+/// Own-ship states newer than the newest leader report by more than one report period, held
+/// for the report that brackets them (the oldest is skipped when full).
+inline constexpr std::size_t kPendingStates = 256;
+
+/// What the monitor is configured with. All times are scenario time.
+struct MonitorConfig {
+  std::uint32_t leader_mmsi = 0;  ///< expected leader
+  std::uint32_t vessel_mmsi = 0;  ///< expected supply vessel
+  ais::GeoPoint origin;           ///< WGS84 point of the local NED origin (N = E = 0)
+  /// The station until a CoordinationStatus says which one is in force.
+  control::ReferenceOffset reference;
+  std::int64_t epoch_unix_ns = 0;  ///< scenario t = 0, ns since the Unix epoch
+  /// When the monitor started (Unix ns, scenario clock): a leader that has not reported
+  /// stale_after_s after this raises report_gap.
+  std::int64_t start_unix_ns = 0;
+  double steady_from_s = 0.0;  ///< start of the formation statistics window, scenario s
+  double stale_after_s = 1.0;  ///< leader report age that raises report_gap, s, > 0
+  double period_s = 1.0;       ///< status period: window of rate_hz and invalid_samples, s, > 0
+};
+
+/// Throws std::invalid_argument naming the field and value: MMSIs not 9 digits or equal,
+/// non-finite or non-positive stale_after_s / period_s, negative or non-finite steady_from_s,
+/// a reference outside the scenario schema's ranges (d in [0, 1e4] m, gamma and alpha in
+/// [-pi, pi] rad).
+void check(const MonitorConfig& config);
+
+/// A log line for the shell to emit.
+enum class Severity : std::uint8_t { kInfo, kWarn, kError };
+struct LogEvent {
+  Severity severity = Severity::kInfo;
+  std::string message;
+  bool operator==(const LogEvent&) const = default;
+};
+
+/// An accepted leader report with position and heading, in the local NED plane.
+struct LeaderSample {
+  std::int64_t source_time_ns = 0;
+  /// x_m = [N m, E m, psi rad], psi from the frame's north in [0, 2 pi).
+  Eigen::Vector3d eta_n = Eigen::Vector3d::Zero();
+};
+
+/// x_m at time_ns from `history` (ascending source times, see the header comment):
+/// interpolated between the bracketing pair, heading unwrapped between them (the result's
+/// heading may leave [0, 2 pi)); a sample at exactly time_ns is returned as is; after the
+/// newest, extrapolated from the two newest if time_ns - newest <= newest - previous;
+/// std::nullopt otherwise.
+std::optional<Eigen::Vector3d> leader_pose_at(const std::deque<LeaderSample>& history,
+                                              std::int64_t time_ns);
+
+/// x - x_r in the leader's body frame.
+struct FormationError {
+  double along_m = 0.0;           ///< forward +
+  double across_m = 0.0;          ///< starboard +
+  double heading_rad = 0.0;       ///< psi - psi_r wrapped to [-pi, pi)
+  double position_error_m = 0.0;  ///< |[e_N, e_E]|
+};
+/// @param eta_n follower pose [N m, E m, psi rad]; @param eta_m_n leader pose, same frame.
+FormationError formation_error(const Eigen::Vector3d& eta_n, const Eigen::Vector3d& eta_m_n,
+                               const control::ReferenceOffset& offset);
+
+// ---- Snapshot: everything a status line and the display show --------------------------------
+
+struct TopicStatus {
+  std::uint64_t received = 0;         ///< every sample taken
+  std::uint64_t accepted = 0;         ///< valid and from an expected MMSI
+  std::uint64_t rejected = 0;         ///< failed ais::validate (dropped)
+  std::uint64_t unexpected_mmsi = 0;  ///< valid but from / for an unexpected MMSI (dropped)
+  std::uint64_t lost = 0;             ///< sequence numbers skipped, summed over the streams
+  double rate_hz = 0.0;               ///< accepted per scenario s over the last period
+  std::optional<double> age_s;        ///< now - newest accepted source time, s
+};
+
+struct ShipStatus {
+  std::uint32_t mmsi = 0;
+  std::optional<std::string> name;        ///< from StaticVoyageData; nullopt until seen or if empty
+  std::optional<double> north_m, east_m;  ///< local NED; nullopt if the position was n/a
+  std::optional<double> heading_rad;      ///< from the frame's north, [0, 2 pi); n/a: nullopt
+  std::optional<double> sog_mps;
+  double at_t_s = 0.0;  ///< the sample's source time, scenario s
+  /// Vessel only: navigation status 2 (not under command), the vessel's stale-command flag.
+  std::optional<bool> stale;
+};
+
+struct FollowerStatus {
+  ais::CoordinationStatus status;  ///< the newest accepted CoordinationStatus
+  double age_s = 0.0;              ///< now - its source time
+};
+
+struct FormationSample {
+  FormationError error;
+  double at_t_s = 0.0;  ///< the own-ship state's source time, scenario s
+};
+
+struct FormationStats {
+  double since_t_s = 0.0;
+  std::uint64_t samples = 0;
+  /// Own-ship states (any time) with a pose for which no leader pose could be had.
+  std::uint64_t skipped = 0;
+  std::optional<double> rms_position_error_m;  ///< nullopt with no samples
+  std::optional<double> max_position_error_m;
+  std::optional<double> max_abs_heading_error_rad;
+};
+
+struct LastCommand {
+  std::uint32_t follower_id = 0;
+  double force_x_n = 0.0, force_y_n = 0.0, moment_z_nm = 0.0;
+  double age_s = 0.0;  ///< now - its source time
+  /// Its source time - leader_report_time_ns (how old the leader report behind it was); nullopt
+  /// when the follower had none (0).
+  std::optional<double> leader_report_age_s;
+};
+
+struct CommandSummary {
+  std::uint64_t received = 0;
+  std::uint64_t accepted = 0;
+  std::vector<std::uint32_t> followers;  ///< follower_ids of commands in the last 5 s, ascending
+  std::optional<LastCommand> last;
+};
+
+enum class AlarmKind : std::uint8_t {
+  kSecondFollower = 0,  ///< two follower_ids for the vessel within kPresenceWindowS
+  kUnexpectedMmsi,      ///< samples from / for an unexpected MMSI within kPresenceWindowS
+  kInvalidSamples,      ///< invalid samples in the last period
+  kReportGap,           ///< leader report age > stale_after_s (or none yet)
+  kCommandsStale,       ///< the vessel reports navigation status 2 (not under command)
+  kFollowerSafe,        ///< the newest CoordinationStatus is in safe mode
+};
+/// "second_follower", "unexpected_mmsi", "invalid_samples", "report_gap", "commands_stale",
+/// "follower_safe".
+std::string_view alarm_name(AlarmKind kind);
+
+struct Alarm {
+  AlarmKind kind = AlarmKind::kSecondFollower;
+  std::string detail;
+  bool operator==(const Alarm&) const = default;
+};
+
+struct Snapshot {
+  double t_s = 0.0;  ///< the monitor's scenario time, s since the epoch
+  std::int64_t unix_ns = 0;
+  std::array<TopicStatus, kTopicCount> topics{};
+  std::uint64_t rejected_total = 0;  ///< invalid + unexpected MMSI, all topics
+  std::optional<ShipStatus> leader, vessel;
+  std::optional<FollowerStatus> follower;
+  std::optional<FormationSample> formation;
+  FormationStats formation_stats;
+  CommandSummary commands;
+  control::ReferenceOffset reference;  ///< the station the formation is measured against
+  std::vector<Alarm> alarms;           ///< active now, in AlarmKind order
+};
+
+// ---- the core -----------------------------------------------------------------------------
+
+/// Takes every sample of the six topics. Rules per sample, in order:
+///  1. ais::validate; a failure is `rejected` and dropped. The first of a burst (a run of
+///     invalid samples on one topic) is logged (warn, naming topic, MMSI, sequence number and
+///     the validator's field and value); the next valid sample of that topic ends the burst
+///     (info "samples valid again", with the burst's length).
+///  2. MMSIs: position_report and static_voyage_data from the leader or the vessel;
+///     own_ship_state from the vessel; thrust_command for the vessel; coordination_status and
+///     station_setpoint for the vessel and naming the leader. Anything else counts as
+///     `unexpected_mmsi` and is dropped; the first sample of each unexpected MMSI is logged
+///     (warn), and the alarm stays while that MMSI was heard within kPresenceWindowS.
+///  3. Accepted: sequence gaps are counted as lost per stream (position_report,
+///     static_voyage_data and own_ship_state by MMSI; thrust_command and coordination_status
+///     by follower_id; station_setpoint by leader MMSI); a smaller sequence number restarts
+///     the stream (no loss counted). A ThrustCommand or CoordinationStatus from a follower_id
+///     not heard within kPresenceWindowS while another one is logs an error (second follower).
+/// Not thread-safe: the shell serialises calls.
+class MonitorCore {
+ public:
+  /// Calls check(config) (throws std::invalid_argument) and builds the NED frame
+  /// (ais::FrameOriginError for a bad origin).
+  explicit MonitorCore(const MonitorConfig& config);
+
+  /// @param now_unix_ns the monitor's scenario clock when the sample was taken.
+  std::vector<LogEvent> on_sample(const ais::PositionReport& report, std::int64_t now_unix_ns);
+  std::vector<LogEvent> on_sample(const ais::StaticVoyageData& data, std::int64_t now_unix_ns);
+  std::vector<LogEvent> on_sample(const ais::OwnShipState& state, std::int64_t now_unix_ns);
+  std::vector<LogEvent> on_sample(const ais::ThrustCommand& command, std::int64_t now_unix_ns);
+  std::vector<LogEvent> on_sample(const ais::CoordinationStatus& status, std::int64_t now_unix_ns);
+  std::vector<LogEvent> on_sample(const ais::StationSetpoint& setpoint, std::int64_t now_unix_ns);
+
+  /// The picture at now_unix_ns.
+  Snapshot snapshot(std::int64_t now_unix_ns) const;
+
+  /// The offset the formation is measured against now.
+  const control::ReferenceOffset& reference() const { return reference_; }
+  const MonitorConfig& config() const { return config_; }
+
+ private:
+  struct TopicState {
+    TopicStatus counts;
+    std::optional<std::int64_t> newest_source_ns;
+    std::deque<std::int64_t> accepted_at_ns;          ///< monitor time of recent acceptances
+    std::deque<std::int64_t> invalid_at_ns;           ///< monitor time of recent invalid samples
+    std::uint64_t burst = 0;                          ///< invalid samples in the current burst
+    std::map<std::uint64_t, std::uint64_t> last_seq;  ///< stream key -> newest sequence number
+  };
+
+  TopicState& state(Topic t) { return topics_[static_cast<std::size_t>(t)]; }
+  /// Step 1: counts, burst logging. @return true if valid.
+  bool gate_valid(Topic t, bool valid, std::uint32_t mmsi, std::uint64_t seq,
+                  const std::string& error, std::int64_t now_ns, std::vector<LogEvent>& events);
+  /// Step 2 failure: counts and logs an unexpected MMSI.
+  void unexpected(Topic t, std::uint32_t mmsi, std::string_view field, std::int64_t now_ns,
+                  std::vector<LogEvent>& events);
+  /// Step 3: counts an accepted sample of stream `key`.
+  void accept(Topic t, std::uint64_t key, std::uint64_t seq, std::int64_t source_ns,
+              std::int64_t now_ns);
+  /// A follower_id heard (status or command); logs a second follower.
+  void follower_heard(std::uint32_t follower_id, std::int64_t now_ns, const char* topic,
+                      std::vector<LogEvent>& events);
+  void prune(std::int64_t now_ns);
+  /// Measures one state; false if no leader pose could be had for its time.
+  bool measure(std::int64_t state_time_ns, const Eigen::Vector3d& eta_n);
+
+  MonitorConfig config_;
+  ais::LocalNedFrame frame_;
+  control::ReferenceOffset reference_;
+  std::array<TopicState, kTopicCount> topics_{};
+  std::deque<LeaderSample> leader_history_;
+  std::deque<LeaderSample> pending_states_;  ///< own-ship poses waiting for a leader report
+  std::uint64_t skipped_ = 0;
+  std::optional<ShipStatus> leader_, vessel_;
+  std::map<std::uint32_t, std::string> names_;  ///< MMSI -> name from StaticVoyageData
+  std::optional<FollowerStatus> follower_;
+  std::optional<FormationSample> formation_;
+  std::uint64_t stat_samples_ = 0;
+  double stat_sum_sq_m2_ = 0.0, stat_max_m_ = 0.0, stat_max_heading_rad_ = 0.0;
+  std::optional<LastCommand> last_command_;
+  std::int64_t last_command_source_ns_ = 0;
+  std::optional<std::int64_t> last_command_report_ns_;
+  std::optional<std::int64_t> leader_report_ns_;  ///< newest leader PositionReport source time
+  std::map<std::uint32_t, std::int64_t> followers_heard_ns_;  ///< status or command
+  std::map<std::uint32_t, std::int64_t> command_followers_ns_;
+  std::set<std::uint32_t> unexpected_logged_;
+  std::map<std::uint32_t, std::int64_t> unexpected_heard_ns_;
+};
+
+/// Logs alarms as they are raised and cleared: warn "alarm raised kind=... detail=..." for a
+/// kind not active at the previous call, info "alarm cleared kind=..." for one no longer active.
+class AlarmLog {
+ public:
+  std::vector<LogEvent> update(const std::vector<Alarm>& active);
+
+ private:
+  std::set<AlarmKind> active_;
+};
+
+/// "status" every period, "final" at the end.
+enum class LineType : std::uint8_t { kStatus, kFinal };
+
+/// One JSON Lines object (no trailing newline); the schema is in services/monitor/main.cc and
+/// docs/monitor.md.
+std::string to_json_line(const Snapshot& s, LineType type);
+
+/// The terminal summary, several lines ending in '\n'; errors in mm, angles in degrees (the
+/// console edge). @param ansi highlight the alarms with ANSI colour.
+std::string render_display(const Snapshot& s, bool ansi);
+
+/// "waiting", "coordinating", ... ; "observer_controller", "virtual_vehicle"; "state",
+/// "output"; "unspecified" for 0 (and for values out of range).
+std::string_view mode_name(ais::CoordinationMode mode);
+std::string_view scheme_name(ais::Scheme scheme);
+std::string_view feedback_name(ais::Feedback feedback);
+
+}  // namespace alongside::monitor
