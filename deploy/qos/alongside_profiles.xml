@@ -12,7 +12,7 @@
   DataWriter / DataReader profiles, one pair per topic role (<role>_writer, <role>_reader):
     position_report_*      PositionReport (leader, 10 Hz): BEST_EFFORT, VOLATILE, KEEP_LAST 1,
                            deadline 200 ms (both ends), liveliness AUTOMATIC lease 1 s
-    own_ship_state_*       OwnShipState (vessel, 10 Hz): same as position_report
+    own_ship_state_*       OwnShipState (vessel, 50 Hz): same as position_report
     thrust_command_*       ThrustCommand (follower -> vessel): RELIABLE, VOLATILE, KEEP_LAST 1,
                            deadline 100 ms (both ends), liveliness AUTOMATIC lease 1 s,
                            writer heartbeat 50 ms (the 3 s default repairs too slowly)

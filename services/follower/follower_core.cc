@@ -87,6 +87,17 @@ Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report) {
   }
   LeaderFix out;
   if (const auto r = pose_of(fix.value(), frame_, out.eta_n)) return reject<LeaderFix>(leader_, *r);
+  const ais::PositionFix& f = fix.value();
+  if (f.sog_mps && f.cog_rad) {
+    const double chi = frame_.heading_in_frame(*f.position, *f.cog_rad);
+    out.ground_velocity_n = *f.sog_mps * Eigen::Vector2d(std::cos(chi), std::sin(chi));
+  } else if (f.sog_mps && *f.sog_mps == 0.0) {
+    out.ground_velocity_n = Eigen::Vector2d::Zero();
+  }
+  if (f.rate_of_turn_radps &&
+      std::abs(ais::radps_to_deg_per_min(*f.rate_of_turn_radps)) < ais::kRotMaxDegPerMin) {
+    out.rate_of_turn_radps = f.rate_of_turn_radps;
+  }
   if (const auto r = check_order(newest_leader_, report.sequence_number, report.source_time_ns)) {
     return reject<LeaderFix>(leader_, *r);
   }
@@ -218,10 +229,14 @@ void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
                      const std::optional<OwnFix>& previous_own) {
   if (mode == BetweenSamples::kHold) return;
   m.follower_eta_n = own_pose_at(own, previous_own, now_unix_ns);
-  if (!newest || !previous || previous->source_time_ns >= newest->source_time_ns) return;
-  const auto interval_ns = static_cast<double>(newest->source_time_ns - previous->source_time_ns);
-  const auto age_ns = static_cast<double>(now_unix_ns - newest->source_time_ns);
-  if (age_ns > kExtrapolateIntervals * interval_ns) return;
+  if (!newest) return;
+  const bool have_two = previous && previous->source_time_ns < newest->source_time_ns;
+  if (!have_two && !newest->ground_velocity_n) return;  // nothing to dead-reckon with
+  const double horizon_ns =
+      have_two ? kExtrapolateIntervals *
+                     static_cast<double>(newest->source_time_ns - previous->source_time_ns)
+               : kPredictAfterS * 1e9;
+  if (static_cast<double>(now_unix_ns - newest->source_time_ns) > horizon_ns) return;
   m.leader_eta_n = leader_pose_at(*newest, previous, now_unix_ns);
 }
 
@@ -271,13 +286,22 @@ ais::ThrustCommand make_command(const Identity& ids, std::uint32_t follower_id,
 
 Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<LeaderFix>& previous,
                                std::int64_t time_ns) {
-  if (!previous || previous->source_time_ns >= newest.source_time_ns) return newest.eta_n;
-  const double span_s =
-      static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
+  const bool have_two = previous && previous->source_time_ns < newest.source_time_ns;
   const double ahead_s = static_cast<double>(time_ns - newest.source_time_ns) * 1e-9;
-  Eigen::Vector3d delta = newest.eta_n - previous->eta_n;
-  delta.z() = model::wrap_to_pi(delta.z());
-  return newest.eta_n + delta * (ahead_s / span_s);
+  // Finite difference of the two newest fixes, per second (heading unwrapped).
+  Eigen::Vector3d rate = Eigen::Vector3d::Zero();
+  if (have_two) {
+    const double span_s =
+        static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
+    rate = newest.eta_n - previous->eta_n;
+    rate.z() = model::wrap_to_pi(rate.z());
+    rate /= span_s;
+  }
+  if (ahead_s < 0.0)
+    return have_two ? Eigen::Vector3d(newest.eta_n + rate * ahead_s) : newest.eta_n;
+  if (newest.ground_velocity_n) rate.head<2>() = *newest.ground_velocity_n;
+  if (newest.rate_of_turn_radps) rate.z() = *newest.rate_of_turn_radps;
+  return newest.eta_n + rate * ahead_s;
 }
 
 ais::CoordinationMode mode_for(bool have_command, double report_age_s) {

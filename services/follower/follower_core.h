@@ -51,6 +51,12 @@ struct LeaderFix {
   std::int64_t source_time_ns = 0;
   /// x_m = [N m, E m, psi rad]; psi measured from the frame's north, in [0, 2 pi).
   Eigen::Vector3d eta_n = Eigen::Vector3d::Zero();
+  /// Velocity over ground [N m/s, E m/s] from the report's SOG and COG (COG turned into the
+  /// frame like the heading), when both were available; SOG 0 with COG n/a counts as still.
+  std::optional<Eigen::Vector2d> ground_velocity_n;
+  /// The report's rate of turn, rad/s, when available and not AIS's "more than 5 deg / 30 s"
+  /// bound.
+  std::optional<double> rate_of_turn_radps;
 };
 
 /// An accepted OwnShipState in the local NED plane.
@@ -150,7 +156,8 @@ enum class BetweenSamples : std::uint8_t {
   kHold,
   /// Dead reckoning on the sample times (the default): the leader pose and the own fix are
   /// brought to the step's time by leader_pose_at() / own_pose_at(), the leader's for at most
-  /// kExtrapolateIntervals report intervals past its newest report (then kHold's prediction).
+  /// kExtrapolateIntervals report intervals past its newest report (then kHold's prediction),
+  /// from the first report on (it carries SOG, COG and ROT).
   /// The observers were designed for a measurement at every step; 10 Hz AIS reports with zero
   /// innovation at 9 of 10 steps of a 100 Hz loop cut the effective observer gain tenfold,
   /// and with output feedback (t3.3) that is enough to lose the formation by metres.
@@ -161,8 +168,9 @@ std::string_view between_samples_name(BetweenSamples b);  ///< "hold", "extrapol
 
 /// Applies `mode` to a step's measurements at scenario Unix time now_unix_ns: kExtrapolate
 /// replaces the leader pose with leader_pose_at(newest, previous, now) while
-/// now - newest.t <= kExtrapolateIntervals (newest.t - previous.t) (and leaves it as it is
-/// otherwise), and the follower pose with own_pose_at(own, previous_own, now).
+/// now - newest.t <= kExtrapolateIntervals (newest.t - previous.t), or, with the first report
+/// only, kPredictAfterS if it carried SOG and COG (and leaves it as it is otherwise), and the
+/// follower pose with own_pose_at(own, previous_own, now).
 void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
                      std::int64_t now_unix_ns, const std::optional<LeaderFix>& newest,
                      const std::optional<LeaderFix>& previous, const OwnFix& own,
@@ -203,9 +211,12 @@ ais::ThrustCommand make_command(const Identity& ids, std::uint32_t follower_id,
                                 std::int64_t valid_for_ns, std::int64_t leader_report_time_ns,
                                 const Eigen::Vector3d& tau_b);
 
-/// The leader's pose at `time_ns`, extrapolated (or interpolated) linearly from its two newest
-/// fixes, heading unwrapped between them (so it may leave [0, 2 pi)); the newest fix alone
-/// when there is no previous one or the two have the same time.
+/// The leader's pose at `time_ns` by dead reckoning from its newest fix: position along the
+/// fix's reported velocity over ground (SOG, COG) and heading at its reported rate of turn
+/// (AIS's own dead reckoning, available from the first report); where the report lacked one,
+/// linearly from the two newest fixes (heading unwrapped between them, so it may leave
+/// [0, 2 pi)); the fix itself when neither is there. For time_ns before the newest fix
+/// (and both fixes), interpolation between the two.
 Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<LeaderFix>& previous,
                                std::int64_t time_ns);
 

@@ -94,6 +94,7 @@ CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_n
     case CommandVerdict::kAccepted:
       ++counts_.accepted;
       command_ = c;
+      schedule_.push_back(c);  // accepted ones are strictly newer: the schedule stays sorted
       break;
     case CommandVerdict::kOtherMmsi:
       ++counts_.other_mmsi;
@@ -117,17 +118,26 @@ CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_n
   return v;
 }
 
+const ais::ThrustCommand* VesselTwin::command_in_force(std::int64_t t_ns) const {
+  for (auto it = schedule_.rbegin(); it != schedule_.rend(); ++it) {
+    if (it->source_time_ns - epoch_unix_ns_ <= t_ns) return &*it;
+  }
+  return nullptr;
+}
+
 bool VesselTwin::fresh_at(std::int64_t t_ns) const {
-  if (!command_) return false;
-  const std::int64_t source_ns = command_->source_time_ns - epoch_unix_ns_;
-  return t_ns - source_ns <= command_timeout_ns_ && t_ns < source_ns + command_->valid_for_ns;
+  const ais::ThrustCommand* c = command_in_force(t_ns);
+  if (c == nullptr) return false;
+  const std::int64_t source_ns = c->source_time_ns - epoch_unix_ns_;
+  return t_ns - source_ns <= command_timeout_ns_ && t_ns < source_ns + c->valid_for_ns;
 }
 
 AppliedThrust VesselTwin::thrust_at(std::int64_t t_ns) const {
   AppliedThrust out;
   if (!fresh_at(t_ns)) return out;
+  const ais::ThrustCommand& c = *command_in_force(t_ns);
   out.stale = false;
-  out.tau_b = Eigen::Vector3d(command_->force_x_n, command_->force_y_n, command_->moment_z_nm);
+  out.tau_b = Eigen::Vector3d(c.force_x_n, c.force_y_n, c.moment_z_nm);
   if (limits_) out.saturated = model::saturate(out.tau_b, *limits_);
   return out;
 }
@@ -141,6 +151,11 @@ void VesselTwin::advance_to(double t_s) {
     const Eigen::Vector3d w_b = bias_.sample(tp);
     state_ = model::step_rk4(model_, state_, tau_b, w_b, current_, tp, dt_p_s_);
     ++steps_;
+    // A command superseded before the plant's time can never be in force again.
+    const auto now_ns = static_cast<std::int64_t>(std::llround(time_s() * 1e9));
+    while (schedule_.size() >= 2 && schedule_[1].source_time_ns - epoch_unix_ns_ <= now_ns) {
+      schedule_.pop_front();
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 
@@ -69,11 +70,17 @@ struct AppliedThrust {
 /// with the force bias seeded from the first split of setup.seed (as sim::run does), and the
 /// thrust tau_b held over the step.
 ///
-/// Thrust: the newest accepted command, saturated by setup.follower_thrust_limits when the
-/// scenario enables them (disabled: applied unsaturated, as in sim::run), while it is fresh:
+/// Thrust at plant time t: the command in force, i.e. the newest accepted command with
+/// source_t <= t (the follower computed it for that instant, as sim::run applies the thrust of
+/// control step k from t_k), saturated by setup.follower_thrust_limits when the scenario
+/// enables them (disabled: applied unsaturated, as in sim::run), while it is fresh:
 ///   fresh at t  <=>  t - source_t <= command_timeout  and  t < source_t + valid_for
-/// Otherwise zero thrust and stale (also before the first command). A command applies to the
-/// plant steps integrated after it was offered.
+/// Otherwise zero thrust and stale (also before the first command). The plant is integrated
+/// up to a state tick only after the clock reached it, so only commands that had arrived by
+/// then take part: one that arrives after the plant passed its source time applies from the
+/// next plant step on. (Applying the newest arrival to every plant step since the last tick
+/// instead would skip every other 100 Hz command at a 50 Hz tick and apply the rest up to a
+/// tick early: enough phase error to turn t3.3's start into a full turn of the vessel.)
 ///
 /// Acceptance (offer()), in this order: own MMSI, finite fields, validate(), the follower in
 /// command (a command from another follower_id is refused while the newest accepted one is
@@ -105,7 +112,7 @@ class VesselTwin {
   const model::VesselState& state() const { return state_; }
   double plant_step_s() const { return dt_p_s_; }
   const CommandCounts& counts() const { return counts_; }
-  /// The newest accepted command, if any.
+  /// The newest accepted command, if any (it may not be in force yet: see thrust_at).
   const std::optional<ais::ThrustCommand>& command() const { return command_; }
   std::uint32_t mmsi() const { return mmsi_; }
 
@@ -121,7 +128,12 @@ class VesselTwin {
   double dt_p_s_;
   std::int64_t steps_ = 0;
   model::VesselState state_;
+  /// The command in force at scenario time t_ns (see the class comment), or null.
+  const ais::ThrustCommand* command_in_force(std::int64_t t_ns) const;
+
   std::optional<ais::ThrustCommand> command_;
+  /// Accepted commands by source time, from the one in force at the plant's time on.
+  std::deque<ais::ThrustCommand> schedule_;
   CommandCounts counts_;
 };
 

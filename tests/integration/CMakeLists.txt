@@ -62,3 +62,18 @@ target_compile_definitions(monitor_process_test PRIVATE
   ALONGSIDE_MONITOR_BIN="$<TARGET_FILE:alongside-monitor>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(monitor_process_test alongside-monitor)
+
+# The whole fleet: the four real processes on one domain and clock at time scale 10 for 300
+# scenario s, judged from the monitor's stream against the in-process simulator.
+alongside_add_gtest(unrep_fleet_test
+  SOURCES unrep_fleet_test.cc
+  LIBS alongside::sim alongside::config nlohmann_json::nlohmann_json
+  LABELS integration)
+target_compile_definitions(unrep_fleet_test PRIVATE
+  ALONGSIDE_LEADER_BIN="$<TARGET_FILE:alongside-leader>"
+  ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"
+  ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
+  ALONGSIDE_MONITOR_BIN="$<TARGET_FILE:alongside-monitor>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(unrep_fleet_test alongside-leader alongside-vessel alongside-follower
+  alongside-monitor)

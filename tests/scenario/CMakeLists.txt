@@ -4,3 +4,10 @@ alongside_add_gtest(scenario_test
   SOURCES thesis_scenarios_test.cc robustness_test.cc virtual_vehicle_test.cc manipulator_test.cc
   LIBS alongside::sim alongside::config
   LABELS scenario)
+
+# The fleet's data path in one process (leader, vessel and follower cores on sampled AIS
+# messages) against the simulator.
+alongside_add_gtest(fleet_twin_test
+  SOURCES fleet_twin_test.cc
+  LIBS alongside::leader_core alongside::vessel_core alongside::follower_core alongside::config
+  LABELS scenario)

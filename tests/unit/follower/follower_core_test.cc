@@ -248,8 +248,10 @@ TEST(Builders, CommandValidityIsAtLeastTheWallWindowOnAScaledClock) {
 }
 
 TEST(LeaderPose, ExtrapolatesLinearlyFromTheTwoNewestFixesAcrossNorth) {
-  LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 2.0 * std::numbers::pi - 0.1)};
-  LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.01, 0.1)};    // heading +0.2 rad
+  LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 2.0 * std::numbers::pi - 0.1),
+                 std::nullopt, std::nullopt};
+  LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.01, 0.1), std::nullopt,
+                   std::nullopt};                                          // heading +0.2 rad
   const Eigen::Vector3d at = leader_pose_at(newest, prev, 1'150'000'000);  // half a span ahead
   EXPECT_NEAR(at.x(), 0.03, 1e-12);
   EXPECT_NEAR(at.y(), 0.015, 1e-12);
@@ -262,8 +264,10 @@ TEST(LeaderPose, ExtrapolatesLinearlyFromTheTwoNewestFixesAcrossNorth) {
 }
 
 TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeForTwoIntervals) {
-  const LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 0.5)};
-  const LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.0, 0.5)};  // 0.2 m/s north
+  const LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 0.5), std::nullopt,
+                       std::nullopt};
+  const LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.0, 0.5), std::nullopt,
+                         std::nullopt};  // 0.2 m/s north
   OwnFix own{7, 1'180'000'000, Eigen::Vector3d(1.0, 1.0, 0.5), Eigen::Vector3d(0.1, 0.0, 0.0)};
   const std::optional<OwnFix> no_previous_own;
 
@@ -288,6 +292,50 @@ TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeForTwoIntervals
   EXPECT_FALSE(held.leader_eta_n.has_value());
   EXPECT_EQ(held.follower_eta_n, own.eta_n);
   EXPECT_EQ(between_samples_name(BetweenSamples::kHold), "hold");
+}
+
+TEST(LeaderPose, DeadReckonsOnTheReportedSogCogAndRotFromTheFirstReport) {
+  // 0.2 m/s due east, turning to starboard at 0.1 rad/s: 0.5 s later 0.1 m east, +0.05 rad.
+  const LeaderFix only{1, 1'000'000'000, Eigen::Vector3d(1.0, 2.0, 0.3), Eigen::Vector2d(0.0, 0.2),
+                       0.1};
+  const Eigen::Vector3d at = leader_pose_at(only, std::nullopt, 1'500'000'000);
+  EXPECT_NEAR(at.x(), 1.0, 1e-12);
+  EXPECT_NEAR(at.y(), 2.1, 1e-12);
+  EXPECT_NEAR(at.z(), 0.35, 1e-12);
+  // between_samples uses it from the first report on, within kPredictAfterS.
+  const OwnFix own{1, 1'500'000'000, Eigen::Vector3d::Zero(), std::nullopt};
+  control::CoordinationMeasurements m;
+  between_samples(m, BetweenSamples::kExtrapolate, 1'500'000'000, only, std::nullopt, own,
+                  std::nullopt);
+  ASSERT_TRUE(m.leader_eta_n.has_value());
+  EXPECT_NEAR(m.leader_eta_n->y(), 2.1, 1e-12);
+  control::CoordinationMeasurements late;
+  between_samples(late, BetweenSamples::kExtrapolate, 2'000'000'001, only, std::nullopt, own,
+                  std::nullopt);
+  EXPECT_FALSE(late.leader_eta_n.has_value());
+}
+
+TEST(SampleGate, KeepsTheReportsVelocityOverGroundAndRateOfTurn) {
+  const ais::LocalNedFrame frame(ais::GeoPoint{63.45, 10.38});
+  SampleGate gate(frame, kIds);
+  ais::PositionFix fix;
+  fix.mmsi = kIds.leader_mmsi;
+  fix.sequence_number = 1;
+  fix.source_time_ns = 1'000;
+  fix.position = frame.to_geodetic_2d(Eigen::Vector2d(10.0, 20.0));
+  fix.heading_rad = 0.5;
+  fix.sog_mps = 2.0;
+  fix.cog_rad = std::numbers::pi / 2;  // east
+  fix.rate_of_turn_radps = -0.01;
+  const ais::Result<ais::PositionReport> report = ais::encode(fix);
+  ASSERT_TRUE(report.ok());
+  const Verdict<LeaderFix> v = gate.accept(report.value());
+  ASSERT_TRUE(v);
+  ASSERT_TRUE(v.value->ground_velocity_n.has_value());
+  EXPECT_NEAR(v.value->ground_velocity_n->x(), 0.0, 1e-3);  // the frame's north is true north
+  EXPECT_NEAR(v.value->ground_velocity_n->y(), 2.0, 1e-3);  // within a meridian convergence
+  ASSERT_TRUE(v.value->rate_of_turn_radps.has_value());
+  EXPECT_NEAR(*v.value->rate_of_turn_radps, -0.01, 1e-12);
 }
 
 TEST(BetweenSamples, OwnPoseWithoutVelocityUsesTheTwoNewestFixesAndNeverGoesBack) {

@@ -219,6 +219,45 @@ TEST(VesselTwin, IntegratesLikeTheSimulatorsFollower) {
   EXPECT_LT(max_diff, 1e-9);
 }
 
+TEST(VesselTwin, CommandsApplyFromTheirSourceTimeEvenWhenTheStateTicksAtHalfTheControlRate) {
+  // The process integrates at its 50 Hz state ticks while 100 Hz commands arrive in between:
+  // each command must still act from its own control step on, as in sim::run.
+  const sim::SimulationSetup setup = disturbed();
+  VesselTwin twin(setup, kMmsi, kEpochNs, 10 * kSecondNs);
+  double max_diff = 0.0;
+  int compared = 0;
+  std::uint64_t seq = 0;
+  sim::RunOptions options;
+  options.on_sample = [&](const sim::Sample& s) {
+    const std::int64_t t_ns = std::llround(s.t_s * 1e9);
+    if (seq % 2 == 0) {  // a state tick: integrate up to here and compare
+      const model::VesselState x = twin.state_at(s.t_s);
+      max_diff = std::max(max_diff, (x.eta_n - s.follower.eta_n).norm());
+      max_diff = std::max(max_diff, (x.nu_b - s.follower.nu_b).norm());
+      ++compared;
+    }
+    ais::ThrustCommand c = command(seq++, t_ns, s.tau_b_applied.x(), kSecondNs);
+    c.force_y_n = s.tau_b_applied.y();
+    c.moment_z_nm = s.tau_b_applied.z();
+    EXPECT_EQ(twin.offer(c, t_ns), CommandVerdict::kAccepted);
+  };
+  (void)sim::run(setup, options);
+  EXPECT_GT(compared, 500);
+  EXPECT_LT(max_diff, 1e-9);
+}
+
+TEST(VesselTwin, ACommandIsInForceFromItsSourceTimeNotBefore) {
+  VesselTwin twin(t51(), kMmsi, kEpochNs, kTimeoutNs);
+  ASSERT_EQ(twin.offer(command(1, 10'000'000, 1.0), 20'000'000), CommandVerdict::kAccepted);
+  ASSERT_EQ(twin.offer(command(2, 20'000'000, 2.0), 20'000'000), CommandVerdict::kAccepted);
+  EXPECT_TRUE(twin.thrust_at(5'000'000).stale);  // before the first command's time
+  EXPECT_DOUBLE_EQ(twin.thrust_at(10'000'000).tau_b.x(), 1.0);
+  EXPECT_DOUBLE_EQ(twin.thrust_at(15'000'000).tau_b.x(), 1.0);
+  EXPECT_DOUBLE_EQ(twin.thrust_at(20'000'000).tau_b.x(), 2.0);
+  twin.advance_to(0.1);  // the first can no longer be in force
+  EXPECT_DOUBLE_EQ(twin.thrust_at(100'000'000).tau_b.x(), 2.0);
+}
+
 TEST(VesselTwin, ConstantThrustIntegratesLikeStepRk4) {
   const sim::SimulationSetup setup = disturbed();
   VesselTwin twin(setup, kMmsi, kEpochNs, 100 * kSecondNs);
