@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
-# The main job on the embedded default scenario: installs what is missing, builds, and runs
-# scenario t5.1 (thesis Table 5.1) closed loop; prints the summary and where the figures are.
-# Until the DDS services exist this is the single-process simulator.
+# The main job on the embedded default scenarios: installs what is missing, builds, then
+#  1. runs scenario t5.1 (thesis Table 5.1) closed loop in-process and prints the summary and
+#     where the figures are (the offline twin), and
+#  2. starts the default UNREP deployment, deploy/fleets/unrep.pbtxt: alongside-leader (main
+#     ship on the sine track), alongside-vessel (supply vessel 1 m abeam to starboard),
+#     alongside-follower (observer-controller, output feedback: scenario t3.3) and
+#     alongside-monitor (its live summary on this terminal) on Fast DDS, ten times faster than
+#     real time for 300 scenario s (about 30 s), and prints where each process's log is.
+# Ctrl-C stops the fleet cleanly. Extra arguments go to alongside-fleet (e.g. --log-dir DIR).
+# ALONGSIDE_DEMO_DOMAIN picks the DDS domain (default 0, the deployment's).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build="${ALONGSIDE_BUILD_DIR:-$root/build}"
@@ -9,11 +16,21 @@ out="$build/demo"
 
 "$root/deploy/install-deps.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build "$build" --target alongside-sim -j "$(nproc)"
+cmake --build "$build" -j "$(nproc)" --target alongside-sim alongside-leader alongside-vessel \
+  alongside-follower alongside-monitor alongside-fleet
 
 mkdir -p "$out"
+echo "== in-process simulator: t5.1 =="
 "$build/services/sim/alongside-sim" t5.1 \
-  --summary-json - --csv "$out/t5.1.csv" --plot "$out/plots" "$@"
+  --summary-json - --csv "$out/t5.1.csv" --plot "$out/plots"
 echo
 echo "time series: $out/t5.1.csv"
 echo "figures:     $out/plots/ (xy, errors, estimation, thrust; .png and .svg)"
+echo
+
+echo "== the fleet on Fast DDS: deploy/fleets/unrep.pbtxt (t3.3, time scale 10, 300 s) =="
+fleet_args=(--log-dir "$out/fleet-logs")
+if [[ -n "${ALONGSIDE_DEMO_DOMAIN:-}" ]]; then fleet_args+=(--domain "$ALONGSIDE_DEMO_DOMAIN"); fi
+"$build/services/fleet/alongside-fleet" "$root/deploy/fleets/unrep.pbtxt" "${fleet_args[@]}" "$@"
+echo
+echo "fleet logs: $out/fleet-logs/ (one file per process, and fleet.log)"

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace alongside::dds {
 
@@ -54,6 +55,18 @@ bool ScaledClock::sleep_until_scenario(std::int64_t scenario_ns) {
     }
   }
   return false;
+}
+
+bool ScaledClock::sleep_until_scenario_precise(std::int64_t scenario_ns,
+                                               std::chrono::nanoseconds spin) {
+  const auto spin_scenario_ns =
+      static_cast<std::int64_t>(std::llround(static_cast<double>(spin.count()) * time_scale_));
+  if (!sleep_until_scenario(scenario_ns - spin_scenario_ns)) return false;
+  while (now_ns() < scenario_ns) {
+    if (stopped()) return false;
+    std::this_thread::yield();
+  }
+  return !stopped();
 }
 
 void ScaledClock::stop() {

@@ -41,6 +41,13 @@ class ScaledClock {
   /// also when stop() came first). Returns at once if the time has passed.
   bool sleep_until_scenario(std::int64_t scenario_ns);
 
+  /// As sleep_until_scenario(), but sleeps only until `spin` of wall time before the instant and
+  /// then polls the clock (yielding the CPU between polls), so the return is within a few
+  /// microseconds of the instant instead of one timer wake-up (tens of microseconds, more on
+  /// a busy host) after it. For a publisher whose samples are stamped with the instant they
+  /// were due (the leader's reports). stop() ends the poll too.
+  bool sleep_until_scenario_precise(std::int64_t scenario_ns, std::chrono::nanoseconds spin);
+
   /// Wakes every sleep_until_scenario() and makes later ones return false at once. Thread-safe;
   /// not async-signal-safe (call it from a normal thread, not from a signal handler).
   void stop();

@@ -1,6 +1,7 @@
 #include "services/common/fleet.h"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
+#include <sys/prctl.h>
 
 #include <atomic>
 #include <chrono>
@@ -82,7 +83,14 @@ std::string joined(const std::vector<std::string>& items) {
   return out.empty() ? "none" : out;
 }
 
+void tune_wakeups() {
+  // The default 50 us timer slack lets every timed wait (the scaled clock's sleeps) end up to
+  // 50 us late; the fleet's processes wake on shared instants and hand samples on at once.
+  (void)::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+}
+
 void start_logging(const std::string& name, const std::string& level) {
+  tune_wakeups();
   auto logger = spdlog::stderr_color_mt(name);
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %n: %v");

@@ -63,7 +63,11 @@ CLI::Validator positive_up_to(double max, const std::string& name);
 /// "a,b,c", or "none" for an empty list (for key=value log lines).
 std::string joined(const std::vector<std::string>& items);
 
-/// spdlog to stderr as "<ISO time> <level> <name>: <message>" at `level`.
+/// Sets this process's timer slack to 1 ns (prctl PR_SET_TIMERSLACK) so timed waits end on
+/// time rather than up to 50 us late; start_logging() calls it, as every fleet process does.
+void tune_wakeups();
+
+/// spdlog to stderr as "<ISO time> <level> <name>: <message>" at `level`; calls tune_wakeups().
 void start_logging(const std::string& name, const std::string& level);
 
 /// Loads the scenario (builtin id or file, with --set overrides) for a ship process. Errors are

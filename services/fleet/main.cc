@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -59,6 +60,7 @@ int run(int argc, char** argv) {
   std::string log_dir;
   std::string bin_dir;
   bool stop_on_failure = false;
+  std::optional<int> domain_override;
   std::string log_level = "info";
   app.add_option("deployment", deployment_file,
                  "Deployment file (Protobuf text format, services/fleet/deployment.proto), e.g. "
@@ -76,6 +78,10 @@ int run(int argc, char** argv) {
   app.add_flag("--stop-on-failure", stop_on_failure,
                "Stop the whole fleet when a process fails (default: the deployment's "
                "stop_on_failure; else the others keep running)");
+  app.add_option("--domain", domain_override,
+                 "DDS domain for every process, 0..232, instead of the deployment's (two fleets on "
+                 "one network)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--log-level", log_level, "The launcher's own log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
@@ -101,6 +107,7 @@ int run(int argc, char** argv) {
     return kFleetBadInput;
   }
   plan.stop_on_failure = plan.stop_on_failure || stop_on_failure;
+  if (domain_override) plan.domain = *domain_override;
   const fs::path want_log_dir = !log_dir.empty()        ? fs::absolute(log_dir)
                                 : !plan.log_dir.empty() ? plan.log_dir
                                                         : default_log_dir(plan.name);

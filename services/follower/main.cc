@@ -86,6 +86,10 @@ using service::positive_up_to;
 
 constexpr int kSchemeFailed = 2;
 
+/// Wall time a step due at a report's instant polls for it before it sleeps on the rest of
+/// --report-grace-ms.
+constexpr std::chrono::microseconds kGraceSpin{300};
+
 constexpr const char* kPositionTopic = service::topics::kPositionReport;
 constexpr const char* kOwnStateTopic = service::topics::kOwnShipState;
 constexpr const char* kSetpointTopic = service::topics::kStationSetpoint;
@@ -130,6 +134,8 @@ struct Inbox {
   bool leader_burst = false, own_burst = false, setpoint_burst = false;
   /// Notified when a leader report is accepted (the control step may be waiting for it).
   std::condition_variable leader_arrived;
+  /// newest_leader's source time, readable without the mutex (the step's short poll).
+  std::atomic<std::int64_t> newest_leader_ns{0};
   /// Other follower instances seen publishing CoordinationStatus for the own vessel.
   std::vector<std::uint32_t> other_followers;
 
@@ -308,26 +314,26 @@ int run_follower(int argc, char** argv) {
       participant.emplace(participant_options);
       command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
       status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
-      position_in.emplace(*participant, kPositionTopic, "position_report_reader",
-                          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
-                            const ais::PositionReport plain = dds::to_plain(msg);
-                            std::lock_guard<std::mutex> lock(inbox.mutex);
-                            const follower::Verdict<follower::LeaderFix> v =
-                                inbox.gate.accept(plain);
-                            if (v) {
-                              if (inbox.leader_burst)
-                                spdlog::info("{} samples valid again", kPositionTopic);
-                              inbox.leader_burst = false;
-                              inbox.previous_leader = inbox.newest_leader;
-                              inbox.newest_leader = v.value;
-                              inbox.fresh_leader = v.value;
-                              inbox.link.on_report(v.value->source_time_ns);
-                              inbox.leader_arrived.notify_one();
-                            } else {
-                              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
-                                         inbox.leader_burst, inbox.gate.leader_counts());
-                            }
-                          }));
+      position_in.emplace(
+          *participant, kPositionTopic, "position_report_reader",
+          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
+            const ais::PositionReport plain = dds::to_plain(msg);
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            const follower::Verdict<follower::LeaderFix> v = inbox.gate.accept(plain);
+            if (v) {
+              if (inbox.leader_burst) spdlog::info("{} samples valid again", kPositionTopic);
+              inbox.leader_burst = false;
+              inbox.previous_leader = inbox.newest_leader;
+              inbox.newest_leader = v.value;
+              inbox.newest_leader_ns.store(v.value->source_time_ns, std::memory_order_release);
+              inbox.fresh_leader = v.value;
+              inbox.link.on_report(v.value->source_time_ns);
+              inbox.leader_arrived.notify_one();
+            } else {
+              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number, inbox.leader_burst,
+                         inbox.gate.leader_counts());
+            }
+          }));
       own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader",
                      OwnStateReader::Callback([&inbox](const dds::OwnShipState& msg) {
                        const ais::OwnShipState plain = dds::to_plain(msg);
@@ -425,16 +431,30 @@ int run_follower(int argc, char** argv) {
         std::unique_lock<std::mutex> lock(inbox.mutex);
         // A report due at this step's time (the leader publishes on the same scenario grid)
         // may be microseconds away: wait for it, briefly, rather than a whole control period.
+        // "Due" is judged from the newest report, not from whether one is still unused: a
+        // report that once arrived just after its step must not make every later step skip
+        // its wait and run one report behind.
         const double report_rate_hz = inbox.link.report_rate_hz();
-        if (grace_wall.count() > 0 && !inbox.fresh_leader && inbox.newest_leader &&
-            report_rate_hz > 0.0) {
+        if (grace_wall.count() > 0 && inbox.newest_leader && report_rate_hz > 0.0) {
           const std::int64_t due_unix_ns =
               inbox.newest_leader->source_time_ns + std::llround(1e9 / report_rate_hz);
           if (due_unix_ns <= now_unix_ns + period_ns / 2 &&
               due_unix_ns > now_unix_ns - period_ns / 2) {
             ++report_waits;
-            inbox.leader_arrived.wait_for(lock, grace_wall,
-                                          [&inbox] { return inbox.fresh_leader.has_value(); });
+            const std::int64_t arrived_from_ns = due_unix_ns - period_ns / 2;
+            const auto arrived = [&inbox, arrived_from_ns] {
+              return inbox.newest_leader_ns.load(std::memory_order_acquire) >= arrived_from_ns;
+            };
+            // Poll first (the report is normally tens of microseconds away and a condition
+            // variable hand-off costs as much again), then sleep on the rest of the grace.
+            const auto start = std::chrono::steady_clock::now();
+            const auto spin_for = std::min<std::chrono::nanoseconds>(grace_wall, kGraceSpin);
+            lock.unlock();
+            while (!arrived() && std::chrono::steady_clock::now() - start < spin_for) {
+              std::this_thread::yield();
+            }
+            lock.lock();
+            inbox.leader_arrived.wait_until(lock, start + grace_wall, arrived);
           }
         }
         assembly = follower::assemble(t_s, inbox.fresh_leader, inbox.newest_leader.has_value(),

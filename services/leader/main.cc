@@ -59,6 +59,9 @@
 namespace alongside {
 namespace {
 
+/// Wall time before a report's instant at which the leader stops sleeping and polls the clock.
+constexpr std::chrono::microseconds kPublishSpin{200};
+
 using service::joined;
 using service::kBadInput;
 using service::kDefaultOriginLatDeg;
@@ -218,8 +221,16 @@ int run_leader(int argc, char** argv) {
     }
 
     bool in_reject_burst = false, in_write_burst = false;
-    std::int64_t next_status_ns = kStatusPeriodNs;
-    for (std::int64_t k = 0;; ++k) {
+    // Joining a fleet whose epoch has passed (a restart, say): the ship has sailed on since t = 0
+    // on its plan; the first report is the next one due from now, not a burst of stale ones.
+    const std::int64_t now0_ns = clock.now_ns();
+    const std::int64_t k0 = now0_ns > 0 ? (now0_ns + period_ns - 1) / period_ns : 0;
+    if (k0 > 0) {
+      spdlog::warn("joined late t_s={:.3f}: reports before it are not sent, first_t_s={:.3f}",
+                   static_cast<double>(now0_ns) * 1e-9, static_cast<double>(k0 * period_ns) * 1e-9);
+    }
+    std::int64_t next_status_ns = (k0 * period_ns / kStatusPeriodNs + 1) * kStatusPeriodNs;
+    for (std::int64_t k = k0;; ++k) {
       const std::int64_t t_ns = k * period_ns;
       if (t_ns > end_ns) break;
       const double t_s = static_cast<double>(t_ns) * 1e-9;
@@ -231,7 +242,8 @@ int run_leader(int argc, char** argv) {
         stop_reason = "non_finite";
         break;
       }
-      if (service::signal_count() > 0 || !clock.sleep_until_scenario(t_ns)) {
+      // Stamped with the instant it is due, so it should leave then, not a timer wake-up late.
+      if (service::signal_count() > 0 || !clock.sleep_until_scenario_precise(t_ns, kPublishSpin)) {
         stop_reason = "signal";
         break;
       }

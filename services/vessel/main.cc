@@ -168,7 +168,7 @@ int run_vessel(int argc, char** argv) {
   app.add_option("--latency-log", latency_log_path,
                  "Write a CSV row per leader report whose command reached this process: "
                  "leader report source time -> command arrival, in wall-clock ns (the latency "
-                 "benchmark's pipeline figure; tests/bench/latency_bench.sh)");
+                 "benchmark's pipeline figure; tests/bench/latency/alongside_latency_bench)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

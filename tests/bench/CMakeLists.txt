@@ -7,3 +7,6 @@ alongside_target_options(alongside_bench)
 # Smoke run so the benchmarks cannot rot; it asserts nothing about speed.
 add_test(NAME bench_smoke COMMAND alongside_bench --benchmark_min_time=0.01)
 set_tests_properties(bench_smoke PROPERTIES LABELS bench)
+
+# The latency benchmark (issue 4, docs/latency.md): pipeline vs bare Fast DDS ping-pong.
+add_subdirectory(latency)

@@ -309,7 +309,7 @@ TEST(FleetProcess, HelpListsEveryOption) {
   EXPECT_EQ(*code, 0);
   const std::string out = fleet.process().stdout_text();
   for (const char* option : {"deployment", "--check", "--log-dir", "--bin-dir", "--stop-on-failure",
-                             "--log-level", "--help"}) {
+                             "--domain", "--log-level", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }
