@@ -15,6 +15,8 @@ packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # figures
   gnuplot-nox
+  # the network-level fault harness (tests/fault: network namespaces, veth, nftables)
+  iproute2 nftables
 )
 
 missing=()

@@ -1,20 +1,27 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# alongside_add_gtest(<name> SOURCES ... LIBS ...): one GoogleTest executable registered
-# with CTest, test by test.
+# alongside_add_gtest(<name> SOURCES ... LIBS ... [LABELS ...] [RESOURCE_LOCK lock]): one
+# GoogleTest executable registered with CTest, test by test. Tests sharing a RESOURCE_LOCK never
+# run at the same time (the whole-fleet tests: four processes each on two cores).
 function(alongside_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "RESOURCE_LOCK" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   alongside_target_options(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  if(ARG_RESOURCE_LOCK)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
+      RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
 endfunction()
 
 add_subdirectory(unit)
 add_subdirectory(scenario)
 add_subdirectory(integration)
+add_subdirectory(fault)
 if(ALONGSIDE_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -810,6 +810,7 @@ class Validator {
     CheckRates(s);
     CheckCoordination(s);
     CheckSetpoints(s);
+    CheckLink(s);
     return std::move(issues_);
   }
 
@@ -990,6 +991,7 @@ class Validator {
     if (s.setpoint_changes_size() > 0) {
       Add("setpoint_changes", "not supported by a manipulator scenario");
     }
+    if (s.has_link()) Add("link", "not supported by a manipulator scenario");
     const Coordination& c = s.coordination();
     if (c.scheme() != VIRTUAL_VEHICLE || c.feedback() != STATE) {
       Add("coordination.scheme",
@@ -1021,6 +1023,39 @@ class Validator {
                                 " s comes after " + FormatNumber(last_at) + " s)");
       }
       if (c.has_at_s()) last_at = c.at_s();
+    }
+  }
+
+  // The link's periods lie on the control grid (a report is the state at a control step), and
+  // a bursty loss chain can make the bursts and gaps it is asked for.
+  void CheckLink(const Scenario& s) {
+    if (!s.has_link() || !s.has_control_rate_hz()) return;
+    const double control = s.control_rate_hz();
+    if (!std::isfinite(control) || control <= 0) return;
+    const double dt = 1.0 / control;
+    const Link& link = s.link();
+    for (const char* name : {"report_period_s", "own_state_period_s"}) {
+      const double period = name[0] == 'r' ? link.report_period_s() : link.own_state_period_s();
+      if (!std::isfinite(period) || period <= 0) continue;
+      const double n = std::round(period / dt);
+      if (n < 1 || std::abs(period / dt - n) > 1e-6 * (period / dt)) {
+        Add(std::string("link.") + name, FormatNumber(period) +
+                                             " s is not a multiple of the control period " +
+                                             FormatNumber(dt) + " s (1 / control_rate_hz)");
+      }
+    }
+    const double burst = link.loss().mean_burst_s();
+    const double rate = link.loss().rate();
+    if (!std::isfinite(burst) || burst <= 0 || !std::isfinite(rate)) return;
+    const double period = link.report_period_s() > 0 ? link.report_period_s() : dt;
+    if (burst < period * (1 - 1e-9)) {
+      Add("link.loss.mean_burst_s", FormatNumber(burst) + " s is shorter than the report period " +
+                                        FormatNumber(period) + " s (0 for independent losses)");
+    } else if (rate > 0 && rate < 1 && (1 - rate) / rate * burst < period * (1 - 1e-9)) {
+      Add("link.loss.mean_burst_s", "with link.loss.rate " + FormatNumber(rate) +
+                                        " the good runs between bursts of " + FormatNumber(burst) +
+                                        " s would be shorter than one report period (" +
+                                        FormatNumber(period) + " s): shorten the bursts");
     }
   }
 
@@ -1173,9 +1208,16 @@ void DescribeMessage(const Descriptor* d, const std::string& prefix, std::vector
     if (fs.required()) {
       row.status = "required";
     } else if (fs.has_default_value()) {
-      row.status = "default " + (f->cpp_type() == FieldDescriptor::CPPTYPE_BOOL
-                                     ? std::string(fs.default_value() != 0 ? "true" : "false")
-                                     : FormatNumber(fs.default_value()));
+      if (f->cpp_type() == FieldDescriptor::CPPTYPE_BOOL) {
+        row.status = std::string("default ") + (fs.default_value() != 0 ? "true" : "false");
+      } else if (const pb::EnumValueDescriptor* v =
+                     f->enum_type() != nullptr
+                         ? f->enum_type()->FindValueByNumber(static_cast<int>(fs.default_value()))
+                         : nullptr) {
+        row.status = "default " + v->name();
+      } else {
+        row.status = "default " + FormatNumber(fs.default_value());
+      }
     } else if (f->real_containing_oneof() != nullptr) {
       row.status = "oneof " + f->real_containing_oneof()->name();
     } else {

@@ -1,5 +1,8 @@
 #include "common/dds/runtime.h"
 
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <spdlog/spdlog.h>
+
 #include <cstdlib>
 #include <exception>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -15,6 +18,8 @@
 #include <string>
 #include <system_error>
 #include <utility>
+
+#include "common/dds/fault_profile.h"
 
 namespace alongside::dds {
 
@@ -47,7 +52,33 @@ void load_profiles_file(const std::string& path) {
   }
 }
 
+/// Turns Fast DDS's intra-process delivery off for the process (library settings are global);
+/// same-process data would otherwise skip every transport, the fault transport included.
+void disable_intraprocess_delivery() {
+  namespace xml = eprosima::fastrtps::xmlparser;
+  eprosima::fastrtps::LibrarySettingsAttributes settings =
+      xml::XMLProfileManager::library_settings();
+  if (settings.intraprocess_delivery == eprosima::fastrtps::INTRAPROCESS_OFF) return;
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  xml::XMLProfileManager::library_settings(settings);
+}
+
+/// The steady-clock instant blackouts are relative to: the profile's Unix epoch, or now.
+std::chrono::steady_clock::time_point fault_epoch(std::int64_t epoch_unix_ns) {
+  const auto steady_now = std::chrono::steady_clock::now();
+  if (epoch_unix_ns <= 0) return steady_now;
+  const auto since_epoch =
+      std::chrono::system_clock::now().time_since_epoch() - std::chrono::nanoseconds(epoch_unix_ns);
+  return steady_now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(since_epoch);
+}
+
 }  // namespace
+
+std::string resolve_fault_profile(const ParticipantOptions& options) {
+  if (!options.fault_profile.empty()) return options.fault_profile;
+  const char* env = std::getenv(kFaultProfileEnv);
+  return env != nullptr ? std::string(env) : std::string();
+}
 
 std::string resolve_profiles_file(const ParticipantOptions& options) {
   if (!options.profiles_file.empty()) return options.profiles_file;
@@ -78,8 +109,13 @@ class ParticipantCore {
       throw DdsError("no participant profile '" + options.profile + "' in '" + profiles_file_ +
                      "'");
     }
-    participant_ = factory->create_participant_with_profile(
-        static_cast<fdds::DomainId_t>(domain_id_), options.profile);
+    fault_profile_ = resolve_fault_profile(options);
+    if (fault_profile_.empty()) {
+      participant_ = factory->create_participant_with_profile(
+          static_cast<fdds::DomainId_t>(domain_id_), options.profile);
+    } else {
+      create_faulty_participant(qos);
+    }
     if (participant_ == nullptr) {
       throw DdsError("cannot create DDS participant from profile '" + options.profile +
                      "' on domain " + std::to_string(domain_id_));
@@ -94,6 +130,37 @@ class ParticipantCore {
   }
 
   ~ParticipantCore() { teardown(); }
+
+  /// Loads the fault profile and creates the participant from `qos` with the fault transport
+  /// as its only transport (docs/fault_injection.md). Throws DdsError naming file:line:field.
+  void create_faulty_participant(fdds::DomainParticipantQos& qos) {
+    faults::FaultProfile profile;
+    try {
+      profile = load_fault_profile(fault_profile_);
+    } catch (const FaultProfileError& e) {
+      throw DdsError(std::string("fault profile rejected: ") + e.what());
+    }
+    injector_ = std::make_shared<FaultInjector>(
+        engine_config(profile), fault_epoch(profile.epoch_unix_ns()),
+        "domain " + std::to_string(domain_id_) + " profile " + fault_profile_);
+    disable_intraprocess_delivery();  // before the participant exists (fastdds-notes.md)
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    qos.transport().user_transports.push_back(
+        std::make_shared<FaultTransportDescriptor>(injector_));
+    participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
+        static_cast<fdds::DomainId_t>(domain_id_), qos);
+    if (participant_ != nullptr) {
+      spdlog::info(
+          "fault injection active: profile={} domain={} rules={} include_discovery={} seed={} "
+          "(UDPv4 fault transport only, intra-process delivery and data-sharing off)",
+          fault_profile_, domain_id_, profile.rule_size(), profile.include_discovery(),
+          profile.seed());
+    }
+  }
+
+  const std::string& fault_profile() const { return fault_profile_; }
+  const std::shared_ptr<FaultInjector>& injector() const { return injector_; }
   ParticipantCore(const ParticipantCore&) = delete;
   ParticipantCore& operator=(const ParticipantCore&) = delete;
 
@@ -134,11 +201,19 @@ class ParticipantCore {
     if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_writer profile '" + profile + "' in '" + profiles_file_ + "'");
     }
-    fdds::DataWriter* w = publisher_->create_datawriter_with_profile(t, profile, listener);
+    fdds::DataWriter* w = nullptr;
+    if (injector_ == nullptr) {
+      w = publisher_->create_datawriter_with_profile(t, profile, listener);
+    } else {
+      qos.data_sharing().off();  // data-sharing would bypass the fault transport
+      w = publisher_->create_datawriter(t, qos, listener);
+    }
     if (w == nullptr) {
       throw DdsError("cannot create DDS writer on topic '" + topic_name + "' from profile '" +
                      profile + "'");
     }
+    if (injector_ != nullptr)
+      injector_->register_endpoint(entity_id_value(w->guid().entityId.value), topic_name);
     return w;
   }
 
@@ -149,11 +224,19 @@ class ParticipantCore {
     if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_reader profile '" + profile + "' in '" + profiles_file_ + "'");
     }
-    fdds::DataReader* r = subscriber_->create_datareader_with_profile(t, profile, listener);
+    fdds::DataReader* r = nullptr;
+    if (injector_ == nullptr) {
+      r = subscriber_->create_datareader_with_profile(t, profile, listener);
+    } else {
+      qos.data_sharing().off();  // data-sharing would bypass the fault transport
+      r = subscriber_->create_datareader(t, qos, listener);
+    }
     if (r == nullptr) {
       throw DdsError("cannot create DDS reader on topic '" + topic_name + "' from profile '" +
                      profile + "'");
     }
+    if (injector_ != nullptr)
+      injector_->register_endpoint(entity_id_value(r->guid().entityId.value), topic_name);
     return r;
   }
 
@@ -170,6 +253,8 @@ class ParticipantCore {
  private:
   void teardown() noexcept {
     if (participant_ == nullptr) return;
+    // Drain the delay queue while Fast DDS's sender and receiver resources still exist.
+    if (injector_ != nullptr) injector_->stop();
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
     participant_ = nullptr;
@@ -177,6 +262,8 @@ class ParticipantCore {
 
   const int domain_id_;
   const std::string profiles_file_;
+  std::string fault_profile_;
+  std::shared_ptr<FaultInjector> injector_;
   std::mutex mutex_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
@@ -318,6 +405,13 @@ Participant::~Participant() = default;
 int Participant::domain_id() const { return core_->domain_id(); }
 
 const std::string& Participant::profiles_file() const { return core_->profiles_file(); }
+
+const std::string& Participant::fault_profile() const { return core_->fault_profile(); }
+
+std::optional<FaultCounters> Participant::fault_counters() const {
+  if (core_->injector() == nullptr) return std::nullopt;
+  return core_->injector()->counters();
+}
 
 fdds::TypeSupport Participant::register_type_support(fdds::TypeSupport type) {
   return core_->register_type(std::move(type));

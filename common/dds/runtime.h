@@ -43,6 +43,8 @@
 #include <string>
 #include <utility>
 
+#include "common/dds/fault_transport.h"
+
 namespace alongside::dds {
 
 /// A Fast DDS call failed; what() names the call and the file, profile, topic or domain involved.
@@ -81,7 +83,17 @@ struct ParticipantOptions {
   /// Used when profiles_file is empty and FASTDDS_DEFAULT_PROFILES_FILE is unset or empty:
   /// normally the repository's deploy/qos/alongside_profiles.xml, passed by the caller.
   std::string fallback_profiles_file;
+  /// Fault profile (.pbtxt, docs/fault_injection.md) from the command line (--fault-profile);
+  /// empty: the environment variable ALONGSIDE_FAULT_PROFILE, else no fault injection. When a
+  /// profile is active the participant uses the fault transport (over UDPv4) as its only
+  /// transport, intra-process delivery is turned off for the whole process, and every Writer
+  /// and Reader it creates has data-sharing off (both would bypass the transport).
+  std::string fault_profile;
 };
+
+/// The fault profile ParticipantOptions selects: fault_profile, else ALONGSIDE_FAULT_PROFILE;
+/// empty: none.
+std::string resolve_fault_profile(const ParticipantOptions& options);
 
 /// Returns the profiles file ParticipantOptions selects: profiles_file, else the environment
 /// variable FASTDDS_DEFAULT_PROFILES_FILE, else fallback_profiles_file. Throws DdsError when
@@ -216,6 +228,11 @@ class Participant {
   int domain_id() const;
   /// The profiles file that was loaded.
   const std::string& profiles_file() const;
+  /// The active fault profile file; empty if none.
+  const std::string& fault_profile() const;
+  /// What the fault transport did so far (datagrams, by direction and class); nullopt when no
+  /// fault profile is active. Safe from any thread; a process may log it at exit.
+  std::optional<FaultCounters> fault_counters() const;
 
   /// Internal: the shared core that Writers and Readers keep alive.
   const std::shared_ptr<detail::ParticipantCore>& core() const { return core_; }

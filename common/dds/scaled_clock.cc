@@ -27,8 +27,18 @@ double validated(double time_scale) {
 ScaledClock::ScaledClock(double time_scale, system_clock::time_point epoch)
     : time_scale_(validated(time_scale)), epoch_(epoch) {}
 
+system_clock::time_point ScaledClock::wall_now() const {
+  return system_anchor_ + std::chrono::duration_cast<system_clock::duration>(
+                              std::chrono::steady_clock::now() - steady_anchor_);
+}
+
+std::chrono::steady_clock::time_point ScaledClock::steady_of(system_clock::time_point t) const {
+  return steady_anchor_ +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(t - system_anchor_);
+}
+
 std::int64_t ScaledClock::now_ns() const {
-  const auto wall_ns = std::chrono::duration_cast<nanoseconds>(system_clock::now() - epoch_);
+  const auto wall_ns = std::chrono::duration_cast<nanoseconds>(wall_now() - epoch_);
   // long double keeps all 64 bits of a ns count, so scale 1 is exact.
   return static_cast<std::int64_t>(
       std::floor(static_cast<long double>(wall_ns.count()) * time_scale_));
@@ -45,7 +55,7 @@ system_clock::time_point ScaledClock::wall_time_of(std::int64_t scenario_ns) con
 }
 
 bool ScaledClock::sleep_until_scenario(std::int64_t scenario_ns) {
-  auto target = wall_time_of(scenario_ns);
+  auto target = steady_of(wall_time_of(scenario_ns));
   std::unique_lock<std::mutex> lock(mutex_);
   while (!stopped_) {
     if (now_ns() >= scenario_ns) return true;

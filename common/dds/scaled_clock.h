@@ -8,8 +8,14 @@
 // SIGINT/SIGTERM handler that only flips an atomic flag, seen by a thread that then calls
 // stop() (stop() is not async-signal-safe), ends a long sleep at once.
 //
-// The clock is std::chrono::system_clock (shared between processes and hosts); a wall-clock
-// step moves scenario time with it.
+// Wall time is std::chrono::system_clock (shared between processes and hosts, kept in step by
+// NTP/PTP), read once at construction; after that the clock advances on
+// std::chrono::steady_clock from that anchor. A step of the host's wall clock (an operator's
+// `date -s`, a first NTP sync) therefore does not move this process's scenario time: no jump in
+// the follower's report ages or control grid, no burst of catch-up steps, no frozen loop
+// (coordination.md sec. 10; issue 5 "a clock step on one host does not make the follower
+// jump"). The price is that a process keeps the offset it started with until it is
+// restarted; NTP's slewing still reaches it, because it slews the monotonic clock's rate too.
 
 #include <chrono>
 #include <condition_variable>
@@ -62,8 +68,15 @@ class ScaledClock {
   std::chrono::system_clock::time_point wall_time_of(std::int64_t scenario_ns) const;
 
  private:
+  /// The wall time now, by the steady clock since the anchor.
+  std::chrono::system_clock::time_point wall_now() const;
+  /// The steady-clock instant of a wall time.
+  std::chrono::steady_clock::time_point steady_of(std::chrono::system_clock::time_point t) const;
+
   const double time_scale_;
   const std::chrono::system_clock::time_point epoch_;
+  const std::chrono::system_clock::time_point system_anchor_ = std::chrono::system_clock::now();
+  const std::chrono::steady_clock::time_point steady_anchor_ = std::chrono::steady_clock::now();
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   bool stopped_ = false;

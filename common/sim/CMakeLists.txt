@@ -5,6 +5,7 @@ add_library(alongside_sim
   output.cc
   scenario_setup.cc
   studies.cc
+  link_model.cc
 )
 add_library(alongside::sim ALIAS alongside_sim)
 target_include_directories(alongside_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

@@ -132,6 +132,13 @@ std::string summary_json(const Summary& s) {
                        {"max_velocity_error_m_s", s.max_velocity_error_m_s}};
   j["max_abs_tau_b"] = {s.max_abs_tau_b.x(), s.max_abs_tau_b.y(), s.max_abs_tau_b.z()};
   j["saturated_fraction"] = s.saturated_fraction;
+  if (s.link) {
+    j["link"] = {{"reports_sent", s.link->sent},
+                 {"reports_lost", s.link->lost},
+                 {"reports_blacked_out", s.link->blacked_out},
+                 {"reports_out_of_order", s.link->out_of_order},
+                 {"reports_accepted", s.link->accepted}};
+  }
   return j.dump(2);
 }
 

@@ -99,6 +99,24 @@ ManipulatorSetup manipulator(const config::Manipulator& m) {
   return ms;
 }
 
+LinkModel link(const config::Link& l) {
+  LinkModel out;
+  out.report_period_s = l.report_period_s();
+  out.own_state_period_s = l.own_state_period_s();
+  out.loss_rate = l.loss().rate();
+  out.mean_burst_s = l.loss().mean_burst_s();
+  out.delay_s = l.delay_s();
+  out.jitter_s = l.jitter_s();
+  out.position_quantum_m = l.quantization().position_m();
+  out.heading_quantum_rad = l.quantization().heading_rad();
+  out.speed_quantum_mps = l.quantization().speed_mps();
+  for (const config::Blackout& b : l.blackouts())
+    out.blackouts.push_back({b.start_s(), b.duration_s()});
+  out.between_samples =
+      l.between_samples() == config::HOLD ? BetweenSamples::kHold : BetweenSamples::kExtrapolate;
+  return out;
+}
+
 }  // namespace
 
 SimulationSetup setup_from_config(const config::Scenario& sc) {
@@ -195,6 +213,7 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.environment.measurement_sigma_n = vec(env.measurement().noise_sigma_n());
   s.environment.velocity_measurement_sigma_n = vec(env.measurement().velocity_noise_sigma_n());
   s.environment.measurement_clip_sigmas = env.measurement().noise_clip_sigmas();
+  if (sc.has_link()) s.link = link(sc.link());
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/control/dead_reckoning.h"
 #include "common/control/trapezoid_line.h"
 #include "common/model/angles.h"
 #include "common/model/two_link_arm.h"
@@ -97,6 +98,70 @@ Timing timing(const SimulationSetup& setup) {
   return {dt_c, dt_c / static_cast<double>(substeps), substeps,
           std::lround(setup.duration_s * setup.control_rate_hz)};
 }
+
+// Control steps per link period (0: every step).
+long steps_per(double period_s, double dt_c) {
+  return period_s > 0.0 ? std::max(1L, std::lround(period_s / dt_c)) : 1L;
+}
+
+// The follower's end of a LinkModel (link_model.h): the leader reports through their channel,
+// the own fixes at their period, and a step's measurements from them as the distributed
+// follower assembles them (services/follower: assemble, between_samples).
+class FollowerLink {
+ public:
+  FollowerLink(const LinkModel& link, const Timing& tm, std::uint64_t seed)
+      : link_(link),
+        report_every_(steps_per(link.report_period_s, tm.dt_c)),
+        own_every_(steps_per(link.own_state_period_s, tm.dt_c)),
+        period_ns_(std::llround(tm.dt_c * 1e9)),
+        channel_(link, static_cast<double>(report_every_) * tm.dt_c, seed) {}
+
+  /// Step k: takes the reports and fixes due, delivers what arrived, and fills m (t_s set)
+  /// from the newest. @return false while no leader report has arrived (no step then).
+  /// @param leader_eta_n, follower_eta_n, follower_eta_dot_n what the sensors measure at t_k.
+  /// (Taken by value: m is where they come from.)
+  bool measure(long k, Eigen::Vector3d leader_eta_n, Eigen::Vector3d leader_eta_dot_n,
+               double leader_yaw_rate_radps, Eigen::Vector3d follower_eta_n,
+               Eigen::Vector3d follower_eta_dot_n, bool state_feedback,
+               control::CoordinationMeasurements& m) {
+    const std::int64_t now_ns = static_cast<std::int64_t>(k) * period_ns_;
+    if (k % report_every_ == 0) {
+      channel_.send(leader_report(now_ns, leader_eta_n, leader_eta_dot_n.head<2>(),
+                                  leader_yaw_rate_radps, link_));
+    }
+    const bool fresh = channel_.deliver(now_ns);
+    if (k % own_every_ == 0) {
+      previous_own_ = own_;
+      control::PoseSample fix;
+      fix.source_time_ns = now_ns;
+      fix.eta_n = follower_eta_n;
+      fix.eta_dot_n = follower_eta_dot_n;
+      own_ = fix;
+    }
+    if (!channel_.newest()) return false;
+    m.leader_eta_n.reset();
+    if (fresh) m.leader_eta_n = channel_.newest()->eta_n;
+    m.follower_eta_n = own_->eta_n;
+    if (state_feedback) m.follower_eta_dot_n = own_->eta_dot_n;
+    if (link_.between_samples == BetweenSamples::kExtrapolate) {
+      m.follower_eta_n = control::own_pose_at(*own_, previous_own_, now_ns);
+      if (const auto p =
+              control::extrapolated_leader_pose(*channel_.newest(), channel_.previous(), now_ns)) {
+        m.leader_eta_n = *p;
+      }
+    }
+    return true;
+  }
+
+  const LinkCounts& counts() const { return channel_.counts(); }
+
+ private:
+  const LinkModel& link_;
+  long report_every_, own_every_;
+  std::int64_t period_ns_;
+  ReportChannel channel_;
+  std::optional<control::PoseSample> own_, previous_own_;
+};
 
 // Run statistics, fed one control-step Sample at a time (the --summary-json figures).
 class Metrics {
@@ -291,6 +356,13 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
                                         env.velocity_measurement_sigma_n,
                                         env.measurement_clip_sigmas, split_mix(seed));
   const bool state_feedback = setup.feedback == Feedback::kState;
+  // The link's draws have their own split of the seed: the streams above are the same with
+  // and without a link.
+  std::optional<FollowerLink> link;
+  if (setup.link) {
+    std::uint64_t link_seed = setup.seed ^ 0x6C696E6B6D6F64ULL;  // "linkmod"
+    link.emplace(*setup.link, tm, split_mix(link_seed));
+  }
 
   Metrics metrics(setup, options);
   model::VesselState leader = setup.leader_initial;
@@ -329,7 +401,15 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
     m.leader_eta_n = leader_meas.measure_pose(leader.eta_n, t);
     m.follower_eta_n = follower_meas.measure_pose(follower.eta_n, t);
     if (state_feedback) m.follower_eta_dot_n = follower_meas.measure_velocity(s.follower_eta_dot_n);
-    const control::CoordinationCommand cmd = law->step(m, tm.dt_c);
+    // With a link, what the sensors measured at t goes into a report or fix when one is due,
+    // and the law gets what the follower has (nothing before the first leader report: no
+    // step, zero thrust, as the follower commands nothing while it waits).
+    control::CoordinationCommand cmd;
+    const bool step =
+        !link ||
+        link->measure(k, *m.leader_eta_n, s.leader_eta_dot_n, leader.nu_b.z(), m.follower_eta_n,
+                      m.follower_eta_dot_n.value_or(s.follower_eta_dot_n), state_feedback, m);
+    if (step) cmd = law->step(m, tm.dt_c);
     s.estimates = cmd.estimates;
     s.tau_b_commanded = cmd.tau_b;
     if (first_non_finite(cmd.tau_b, "tau_b", bad) ||
@@ -363,7 +443,9 @@ Summary run(const SimulationSetup& setup, const RunOptions& options) {
                                  tp, tm.dt_p);
     }
   }
-  return metrics.finish(t, stopped);
+  Summary summary = metrics.finish(t, stopped);
+  if (link) summary.link = link->counts();
+  return summary;
 }
 
 }  // namespace alongside::sim

@@ -21,6 +21,7 @@
 #include "common/model/plant.h"
 #include "common/model/two_link_arm.h"
 #include "common/model/vessel.h"
+#include "common/sim/link_model.h"
 
 namespace alongside::sim {
 
@@ -110,6 +111,12 @@ struct SimulationSetup {
 
   EnvironmentSetup environment;
 
+  /// Present: the follower's measurements go through this link (link_model.h): the leader
+  /// measurement of step k is the newest report arrived by t_k, dead-reckoned (or held), the
+  /// own fix the newest at its period. Absent: both measured at every step, exactly (the
+  /// thesis's assumption; bit for bit the simulator before the link model existed).
+  std::optional<LinkModel> link;
+
   /// Present: a manipulator run (the vessel fields above are unused; scheme virtual vehicle,
   /// state feedback; the top-left 2x2 block of each gain).
   std::optional<ManipulatorSetup> manipulator;
@@ -155,6 +162,8 @@ struct Summary {
   /// over the run (J).
   double thrust_energy_j = 0.0;
   bool stopped_early = false;  ///< RunOptions::should_stop ended the run
+  /// The leader reports of a run with a link (SimulationSetup::link); absent without one.
+  std::optional<LinkCounts> link;
 };
 
 struct RunOptions {

@@ -67,10 +67,52 @@ std::vector<StudyCase> robustness_cases() {
   };
 }
 
-std::vector<std::string> study_names() { return {"robustness"}; }
+std::vector<DegradationPoint> degradation_points() {
+  // 50 Hz own fixes (the vessel's rate in the fleet), dead reckoning between samples.
+  const std::vector<std::string> link = {"link.own_state_period_s=0.02",
+                                         "link.between_samples=extrapolate"};
+  const auto number = [](double v) {
+    std::string t = std::to_string(v);
+    t.erase(t.find_last_not_of('0') + 1);
+    if (!t.empty() && t.back() == '.') t.pop_back();
+    return t;
+  };
+  std::vector<DegradationPoint> out;
+  for (const char* sweep : {"bernoulli", "gilbert_elliott"}) {
+    const bool bursts = sweep[0] == 'g';
+    for (int percent = 0; percent <= 70; percent += 10) {
+      const double rate = percent / 100.0;
+      std::vector<std::string> o = concat({link, {"link.report_period_s=0.1"}});
+      o.push_back("link.loss.rate=" + number(rate));
+      if (bursts && percent > 0) o.push_back("link.loss.mean_burst_s=1");
+      out.push_back({sweep,
+                     rate,
+                     {std::string(sweep) + "_" + std::to_string(percent),
+                      std::to_string(percent) + " % of 10 Hz reports lost" +
+                          (bursts ? " in bursts of 1 s mean" : ", independently"),
+                      o}});
+    }
+  }
+  for (const double period : {0.1, 0.2, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0}) {
+    std::string tag = number(period);
+    for (char& c : tag) c = c == '.' ? 'p' : c;
+    out.push_back({"report_period",
+                   period,
+                   {"report_period_" + tag, "a lossless report every " + number(period) + " s",
+                    concat({link, {"link.report_period_s=" + number(period)}})}});
+  }
+  return out;
+}
+
+std::vector<std::string> study_names() { return {"degradation", "robustness"}; }
 
 std::vector<StudyCase> study_cases(std::string_view name) {
   if (name == "robustness") return robustness_cases();
+  if (name == "degradation") {
+    std::vector<StudyCase> cases;
+    for (const DegradationPoint& p : degradation_points()) cases.push_back(p.study_case);
+    return cases;
+  }
   std::string valid;
   for (const auto& n : study_names()) valid += (valid.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown study '" + std::string(name) + "' (valid: " + valid + ")");

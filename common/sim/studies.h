@@ -30,7 +30,25 @@ struct StudyCase {
 ///   all_saturated  everything, thrust limits included
 std::vector<StudyCase> robustness_cases();
 
-/// Names of the studies study_cases() knows, sorted ("robustness").
+/// One point of the degradation study (issue 5): a sweep, the swept value and the case.
+struct DegradationPoint {
+  /// "bernoulli" (x = loss rate), "gilbert_elliott" (x = loss rate, 1 s mean bursts) or
+  /// "report_period" (x = report period, s, lossless).
+  std::string sweep;
+  double x = 0.0;
+  StudyCase study_case;
+};
+
+/// The degradation study: the scenario's follower behind a link (SimulationSetup::link) with
+/// 50 Hz own fixes and dead reckoning (EXTRAPOLATE), in this order:
+///   bernoulli        loss rate 0, 0.1, ..., 0.7 of independent losses, 10 Hz reports
+///   gilbert_elliott  the same rates in bursts of 1 s mean (Gilbert chain), 10 Hz reports
+///   report_period    0.1, 0.2, 0.5, 1, 2, 3, 5, 10 s, lossless (AIS class A reports every
+///                    2-10 s under way, every 3 min at anchor; the fleet runs 10 Hz)
+/// Case names: bernoulli_30, gilbert_elliott_30, report_period_2 (x in %, s, "0p5" for 0.5).
+std::vector<DegradationPoint> degradation_points();
+
+/// Names of the studies study_cases() knows, sorted ("degradation", "robustness").
 std::vector<std::string> study_names();
 
 /// The cases of the study `name` (one of study_names()).

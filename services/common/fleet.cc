@@ -75,6 +75,10 @@ void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& defaul
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
+  app.add_option("--fault-profile", o.fault_profile,
+                 "Fault-injection profile (.pbtxt, docs/fault_injection.md) for this process's "
+                 "DDS participant (default: $ALONGSIDE_FAULT_PROFILE, else none)")
+      ->check(CLI::ExistingFile);
 }
 
 std::string joined(const std::vector<std::string>& items) {

@@ -50,10 +50,12 @@ struct FleetOptions {
   double origin_lat_deg = kDefaultOriginLatDeg;
   double origin_lon_deg = kDefaultOriginLonDeg;
   std::string log_level = "info";
+  /// Fault profile (.pbtxt, docs/fault_injection.md); empty: $ALONGSIDE_FAULT_PROFILE, else none.
+  std::string fault_profile;
 };
 
 /// Registers --domain, --profiles, --time-scale, --duration-s, --epoch-unix-ns,
-/// --origin-lat-deg, --origin-lon-deg and --log-level on `app`, bound to `o`.
+/// --origin-lat-deg, --origin-lon-deg, --log-level and --fault-profile on `app`, bound to `o`.
 /// @param default_profiles_file shown as the fallback of --profiles.
 void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& default_profiles_file);
 

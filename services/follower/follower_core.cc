@@ -2,15 +2,35 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "common/ais/position_fix.h"
 #include "common/ais/units.h"
 #include "common/ais/validate.h"
+#include "common/control/dead_reckoning.h"
 #include "common/model/angles.h"
 #include "common/model/rotation.h"
 
 namespace alongside::follower {
+
+namespace {
+
+control::PoseSample sample_of(const LeaderFix& f) {
+  return {f.source_time_ns, f.eta_n, f.ground_velocity_n, f.rate_of_turn_radps, std::nullopt};
+}
+std::optional<control::PoseSample> sample_of(const std::optional<LeaderFix>& f) {
+  return f ? std::optional<control::PoseSample>(sample_of(*f)) : std::nullopt;
+}
+control::PoseSample sample_of(const OwnFix& f) {
+  return {f.source_time_ns, f.eta_n, std::nullopt, std::nullopt, f.eta_dot_n};
+}
+std::optional<control::PoseSample> sample_of(const std::optional<OwnFix>& f) {
+  return f ? std::optional<control::PoseSample>(sample_of(*f)) : std::nullopt;
+}
+
+}  // namespace
 
 std::string_view reject_name(Reject reason) {
   switch (reason) {
@@ -28,6 +48,10 @@ std::string_view reject_name(Reject reason) {
       return "duplicate";
     case Reject::kOutOfOrder:
       return "out_of_order";
+    case Reject::kFuture:
+      return "future";
+    case Reject::kOutlier:
+      return "outlier";
     case Reject::kOtherVessel:
       return "other_vessel";
   }
@@ -77,7 +101,20 @@ std::optional<Reject> pose_of(const ais::PositionFix& fix, const ais::LocalNedFr
 
 }  // namespace
 
-Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report) {
+bool SampleGate::plausible(const LeaderFix& from, const LeaderFix& fix) const {
+  const double dt_s = static_cast<double>(fix.source_time_ns - from.source_time_ns) * 1e-9;
+  if (!(dt_s > 0.0)) return true;  // order is judged elsewhere
+  const Eigen::Vector2d moved = fix.eta_n.head<2>() - from.eta_n.head<2>();
+  if (moved.norm() > limits_.leader_max_speed_mps * dt_s + limits_.position_tolerance_m) {
+    return false;
+  }
+  const Eigen::Vector3d predicted = leader_pose_at(from, std::nullopt, fix.source_time_ns);
+  const double off_m = (fix.eta_n.head<2>() - predicted.head<2>()).norm();
+  return off_m <= 0.5 * limits_.leader_max_accel_mps2 * dt_s * dt_s + limits_.position_tolerance_m;
+}
+
+Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report,
+                                      std::optional<std::int64_t> now_unix_ns) {
   const ais::Result<ais::PositionFix> fix = ais::decode(report);
   if (!fix) return reject<LeaderFix>(leader_, Reject::kInvalid, fix.error().message());
   if (report.mmsi == ids_.vessel_mmsi) return reject<LeaderFix>(leader_, Reject::kOwnVessel);
@@ -101,6 +138,32 @@ Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report) {
   if (const auto r = check_order(newest_leader_, report.sequence_number, report.source_time_ns)) {
     return reject<LeaderFix>(leader_, *r);
   }
+  if (now_unix_ns && static_cast<double>(report.source_time_ns - *now_unix_ns) >
+                         limits_.future_tolerance_s * 1e9) {
+    return reject<LeaderFix>(
+        leader_, Reject::kFuture,
+        "source_time_ns " + std::to_string(report.source_time_ns) + " is " +
+            std::to_string(static_cast<double>(report.source_time_ns - *now_unix_ns) * 1e-9) +
+            " s ahead of now");
+  }
+  out.sequence_number = report.sequence_number;
+  out.source_time_ns = report.source_time_ns;
+  if (last_leader_ && !plausible(*last_leader_, out)) {
+    const bool consistent = last_outlier_ && plausible(*last_outlier_, out);
+    outlier_run_ = consistent ? outlier_run_ + 1 : 1;
+    last_outlier_ = out;
+    if (outlier_run_ < limits_.reanchor_after) {
+      const Eigen::Vector3d predicted =
+          leader_pose_at(*last_leader_, std::nullopt, out.source_time_ns);
+      return reject<LeaderFix>(
+          leader_, Reject::kOutlier,
+          "position " + std::to_string((out.eta_n.head<2>() - predicted.head<2>()).norm()) +
+              " m off the track the leader's bounds allow");
+    }
+  }
+  outlier_run_ = 0;
+  last_outlier_.reset();
+  last_leader_ = out;
   if (newest_leader_) leader_.lost += report.sequence_number - newest_leader_->sequence_number - 1;
   newest_leader_ = Newest{report.sequence_number, report.source_time_ns};
   ++leader_.accepted;
@@ -111,7 +174,8 @@ Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report) {
   return v;
 }
 
-Verdict<OwnFix> SampleGate::accept(const ais::OwnShipState& state) {
+Verdict<OwnFix> SampleGate::accept(const ais::OwnShipState& state,
+                                   std::optional<std::int64_t> now_unix_ns) {
   const ais::Result<ais::OwnShipFix> fix = ais::decode(state);
   if (!fix) return reject<OwnFix>(own_, Reject::kInvalid, fix.error().message());
   const ais::PositionReport& p = state.position;
@@ -124,6 +188,14 @@ Verdict<OwnFix> SampleGate::accept(const ais::OwnShipState& state) {
   }
   if (const auto r = check_order(newest_own_, p.sequence_number, p.source_time_ns)) {
     return reject<OwnFix>(own_, *r);
+  }
+  if (now_unix_ns &&
+      static_cast<double>(p.source_time_ns - *now_unix_ns) > limits_.future_tolerance_s * 1e9) {
+    return reject<OwnFix>(
+        own_, Reject::kFuture,
+        "source_time_ns " + std::to_string(p.source_time_ns) + " is " +
+            std::to_string(static_cast<double>(p.source_time_ns - *now_unix_ns) * 1e-9) +
+            " s ahead of now");
   }
   if (newest_own_) own_.lost += p.sequence_number - newest_own_->sequence_number - 1;
   newest_own_ = Newest{p.sequence_number, p.source_time_ns};
@@ -212,15 +284,7 @@ std::string_view between_samples_name(BetweenSamples b) {
 
 Eigen::Vector3d own_pose_at(const OwnFix& newest, const std::optional<OwnFix>& previous,
                             std::int64_t time_ns) {
-  const double ahead_s = static_cast<double>(time_ns - newest.source_time_ns) * 1e-9;
-  if (!(ahead_s > 0.0)) return newest.eta_n;
-  if (newest.eta_dot_n) return newest.eta_n + *newest.eta_dot_n * ahead_s;
-  if (!previous || previous->source_time_ns >= newest.source_time_ns) return newest.eta_n;
-  const double span_s =
-      static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
-  Eigen::Vector3d delta = newest.eta_n - previous->eta_n;
-  delta.z() = model::wrap_to_pi(delta.z());
-  return newest.eta_n + delta * (ahead_s / span_s);
+  return control::own_pose_at(sample_of(newest), sample_of(previous), time_ns);
 }
 
 void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
@@ -230,14 +294,10 @@ void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
   if (mode == BetweenSamples::kHold) return;
   m.follower_eta_n = own_pose_at(own, previous_own, now_unix_ns);
   if (!newest) return;
-  const bool have_two = previous && previous->source_time_ns < newest->source_time_ns;
-  if (!have_two && !newest->ground_velocity_n) return;  // nothing to dead-reckon with
-  const double horizon_ns =
-      have_two ? kExtrapolateIntervals *
-                     static_cast<double>(newest->source_time_ns - previous->source_time_ns)
-               : kPredictAfterS * 1e9;
-  if (static_cast<double>(now_unix_ns - newest->source_time_ns) > horizon_ns) return;
-  m.leader_eta_n = leader_pose_at(*newest, previous, now_unix_ns);
+  if (const std::optional<Eigen::Vector3d> pose =
+          control::extrapolated_leader_pose(sample_of(*newest), sample_of(previous), now_unix_ns)) {
+    m.leader_eta_n = *pose;
+  }
 }
 
 LeaderFrameError leader_frame_error(const Eigen::Vector3d& e_n, double leader_heading_rad) {
@@ -286,22 +346,7 @@ ais::ThrustCommand make_command(const Identity& ids, std::uint32_t follower_id,
 
 Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<LeaderFix>& previous,
                                std::int64_t time_ns) {
-  const bool have_two = previous && previous->source_time_ns < newest.source_time_ns;
-  const double ahead_s = static_cast<double>(time_ns - newest.source_time_ns) * 1e-9;
-  // Finite difference of the two newest fixes, per second (heading unwrapped).
-  Eigen::Vector3d rate = Eigen::Vector3d::Zero();
-  if (have_two) {
-    const double span_s =
-        static_cast<double>(newest.source_time_ns - previous->source_time_ns) * 1e-9;
-    rate = newest.eta_n - previous->eta_n;
-    rate.z() = model::wrap_to_pi(rate.z());
-    rate /= span_s;
-  }
-  if (ahead_s < 0.0)
-    return have_two ? Eigen::Vector3d(newest.eta_n + rate * ahead_s) : newest.eta_n;
-  if (newest.ground_velocity_n) rate.head<2>() = *newest.ground_velocity_n;
-  if (newest.rate_of_turn_radps) rate.z() = *newest.rate_of_turn_radps;
-  return newest.eta_n + rate * ahead_s;
+  return control::leader_pose_at(sample_of(newest), sample_of(previous), time_ns);
 }
 
 ais::CoordinationMode mode_for(bool have_command, double report_age_s) {
@@ -309,6 +354,133 @@ ais::CoordinationMode mode_for(bool have_command, double report_age_s) {
   if (report_age_s <= kPredictAfterS) return ais::CoordinationMode::kCoordinating;
   if (report_age_s <= kSafeAfterS) return ais::CoordinationMode::kPredicting;
   return ais::CoordinationMode::kSafe;
+}
+
+std::string_view mode_name(ais::CoordinationMode m) {
+  switch (m) {
+    case ais::CoordinationMode::kUnspecified:
+      return "unspecified";
+    case ais::CoordinationMode::kWaiting:
+      return "waiting";
+    case ais::CoordinationMode::kCoordinating:
+      return "coordinating";
+    case ais::CoordinationMode::kPredicting:
+      return "coasting";
+    case ais::CoordinationMode::kSafe:
+      return "safe";
+    case ais::CoordinationMode::kReentering:
+      return "rejoining";
+  }
+  return "unknown";
+}
+
+std::string_view safe_policy_name(SafePolicy p) {
+  switch (p) {
+    case SafePolicy::kHold:
+      return "hold";
+    case SafePolicy::kSlowDown:
+      return "slow_down";
+    case SafePolicy::kBreakAway:
+      return "break_away";
+  }
+  return "unknown";
+}
+
+void validate(const ModeConfig& c) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument(what);
+  };
+  require(std::isfinite(c.coast_after_s) && c.coast_after_s > 0.0,
+          "coast_after_s must be finite and > 0");
+  require(std::isfinite(c.safe_after_s) && c.safe_after_s > c.coast_after_s,
+          "safe_after_s must be finite and > coast_after_s");
+  require(std::isfinite(c.slow_down_s) && c.slow_down_s > 0.0, "slow_down_s must be > 0");
+  require(std::isfinite(c.break_away_distance_m) && c.break_away_distance_m >= 0.0,
+          "break_away_distance_m must be finite and >= 0");
+  require(std::isfinite(c.rejoin_ramp_s) && c.rejoin_ramp_s > 0.0, "rejoin_ramp_s must be > 0");
+  require(std::isfinite(c.rejoin_error_m) && c.rejoin_error_m > 0.0, "rejoin_error_m must be > 0");
+  require(std::isfinite(c.rejoin_hold_s) && c.rejoin_hold_s >= 0.0, "rejoin_hold_s must be >= 0");
+}
+
+ModeMachine::ModeMachine(ModeConfig config) : config_(config) { validate(config_); }
+
+ModeChange ModeMachine::enter(ais::CoordinationMode to, double t_s, std::string reason) {
+  ModeChange c{mode_, to, std::move(reason)};
+  mode_ = to;
+  since_s_ = t_s;
+  settled_since_s_.reset();
+  return c;
+}
+
+std::optional<ModeChange> ModeMachine::step(double t_s, bool inputs_complete,
+                                            std::optional<double> report_age_s,
+                                            std::optional<double> position_error_m) {
+  using M = ais::CoordinationMode;
+  const double age = report_age_s.value_or(0.0);
+  const bool fresh = report_age_s && age <= config_.coast_after_s;
+  auto age_text = [&] { return "report_age_s=" + std::to_string(age); };
+  switch (mode_) {
+    case M::kUnspecified:
+    case M::kWaiting:
+      if (inputs_complete) return enter(M::kCoordinating, t_s, "inputs complete");
+      return std::nullopt;
+    case M::kCoordinating:
+      if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
+      if (age > config_.coast_after_s) return enter(M::kPredicting, t_s, age_text());
+      return std::nullopt;
+    case M::kPredicting:  // COASTING
+      if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
+      if (fresh) return enter(M::kCoordinating, t_s, "reports fresh again, " + age_text());
+      return std::nullopt;
+    case M::kSafe:
+      if (fresh) return enter(M::kReentering, t_s, "reports fresh again, " + age_text());
+      return std::nullopt;
+    case M::kReentering:  // REJOINING
+      if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
+      if (age > config_.coast_after_s) return enter(M::kPredicting, t_s, age_text());
+      if (position_error_m && *position_error_m < config_.rejoin_error_m) {
+        if (!settled_since_s_) settled_since_s_ = t_s;
+        if (t_s - *settled_since_s_ >= config_.rejoin_hold_s &&
+            t_s - since_s_ >= config_.rejoin_ramp_s) {
+          return enter(M::kCoordinating, t_s,
+                       "rejoined: |e| under " + std::to_string(config_.rejoin_error_m) + " m for " +
+                           std::to_string(config_.rejoin_hold_s) + " s");
+        }
+      } else {
+        settled_since_s_.reset();
+      }
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+double ModeMachine::thrust_scale(double t_s) const {
+  if (mode_ != ais::CoordinationMode::kSafe || config_.safe_policy != SafePolicy::kSlowDown) {
+    return 1.0;
+  }
+  return std::clamp(1.0 - (t_s - since_s_) / config_.slow_down_s, 0.0, 1.0);
+}
+
+bool ModeMachine::commanding(double t_s) const {
+  if (mode_ == ais::CoordinationMode::kWaiting || mode_ == ais::CoordinationMode::kUnspecified) {
+    return false;
+  }
+  return thrust_scale(t_s) > 0.0;
+}
+
+double ModeMachine::rejoin_weight(double t_s) const {
+  if (mode_ != ais::CoordinationMode::kReentering) return 1.0;
+  return std::clamp((t_s - since_s_) / config_.rejoin_ramp_s, 0.0, 1.0);
+}
+
+std::optional<LeaderFrameError> measured_error(const std::optional<LeaderFix>& newest_leader,
+                                               const std::optional<LeaderFix>& previous_leader,
+                                               const std::optional<OwnFix>& own,
+                                               const control::ReferenceOffset& offset) {
+  if (!newest_leader || !own) return std::nullopt;
+  const Eigen::Vector3d x_m = leader_pose_at(*newest_leader, previous_leader, own->source_time_ns);
+  const Eigen::Vector3d x_r = control::reference_pose(x_m, offset);
+  return leader_frame_error(own->eta_n - x_r, x_m.z());
 }
 
 void LinkTracker::on_report(std::int64_t source_time_ns) {

@@ -17,6 +17,7 @@
 #include "common/ais/local_ned_frame.h"
 #include "common/ais/messages.h"
 #include "common/control/coordination_law.h"
+#include "common/control/dead_reckoning.h"
 #include "common/control/reference_vehicle.h"
 #include "common/model/vessel.h"
 #include "common/sim/simulation.h"
@@ -33,10 +34,12 @@ enum class Reject : std::uint8_t {
   kDuplicate,       ///< same sequence number as the newest accepted one
   kOutOfOrder,      ///< older than the newest accepted one (sequence or source time)
   kOtherVessel,     ///< a StationSetpoint for another vessel: ignored, not an error
+  kFuture,          ///< source time beyond now + GateLimits::future_tolerance_s
+  kOutlier,         ///< a jump the leader's speed / acceleration bounds cannot explain
 };
-inline constexpr std::size_t kRejectCount = 8;
+inline constexpr std::size_t kRejectCount = 10;
 /// "invalid", "no_position", "no_heading", "unexpected_mmsi", "own_vessel", "duplicate",
-/// "out_of_order", "other_vessel" (the key=value names of the logs).
+/// "out_of_order", "other_vessel", "future", "outlier" (the key=value names of the logs).
 std::string_view reject_name(Reject reason);
 
 /// Who is who.
@@ -91,14 +94,41 @@ struct StreamCounts {
 /// MMSI (PositionReport: leader accepted, own vessel kOwnVessel, else kUnexpectedMmsi;
 /// OwnShipState: own vessel, else kUnexpectedMmsi); position and heading present;
 /// then order against the newest accepted sample of the stream: same sequence number
-/// kDuplicate, a smaller one or an older source time kOutOfOrder. Accepted positions go
-/// through `frame` (to_ned_2d, heading_in_frame).
+/// kDuplicate, a smaller one or an older source time kOutOfOrder; a source time beyond now +
+/// GateLimits::future_tolerance_s kFuture; for the leader, a position its speed and
+/// acceleration bounds cannot explain from the newest accepted report kOutlier (GateLimits).
+/// Accepted positions go through `frame` (to_ned_2d, heading_in_frame).
+/// Plausibility limits of the leader's reports (coordination.md sec. 10, thesis Assumption
+/// 2.1: the leader's speed and acceleration are bounded) and of every sample's time.
+struct GateLimits {
+  /// A sample stamped later than now + this (scenario s) is dropped as kFuture: a sender's
+  /// clock ahead of ours, or a corrupted stamp. Only checked when accept() is given now.
+  double future_tolerance_s = 0.5;
+  /// Leader speed bound, m/s: a report implying more since the newest accepted one is kOutlier.
+  double leader_max_speed_mps = 15.0;
+  /// Leader acceleration bound, m/s^2: a report off the position dead-reckoned from the newest
+  /// accepted one (leader_pose_at) by more than 0.5 a dt^2 + position_tolerance_m is kOutlier.
+  double leader_max_accel_mps2 = 1.0;
+  /// What the reports' position error may add to that, m (GNSS noise, quantization).
+  double position_tolerance_m = 0.5;
+  /// This many outliers in a row that agree with each other (each passes the test against the
+  /// one before) re-anchor the track: the leader really is there (a corrected fix, a long
+  /// gap), and one corrupted report still cannot pull the follower.
+  int reanchor_after = 3;
+};
+
 class SampleGate {
  public:
-  SampleGate(const ais::LocalNedFrame& frame, Identity ids) : frame_(frame), ids_(ids) {}
+  SampleGate(const ais::LocalNedFrame& frame, Identity ids, GateLimits limits = {})
+      : frame_(frame), ids_(ids), limits_(limits) {}
 
-  Verdict<LeaderFix> accept(const ais::PositionReport& report);
-  Verdict<OwnFix> accept(const ais::OwnShipState& state);
+  /// @param now_unix_ns the receiver's scenario time (Unix ns), for the kFuture check; none:
+  ///        not checked.
+  Verdict<LeaderFix> accept(const ais::PositionReport& report,
+                            std::optional<std::int64_t> now_unix_ns = std::nullopt);
+  Verdict<OwnFix> accept(const ais::OwnShipState& state,
+                         std::optional<std::int64_t> now_unix_ns = std::nullopt);
+  const GateLimits& limits() const { return limits_; }
 
   const StreamCounts& leader_counts() const { return leader_; }
   const StreamCounts& own_counts() const { return own_; }
@@ -113,8 +143,15 @@ class SampleGate {
   template <typename T>
   Verdict<T> reject(StreamCounts& counts, Reject r, std::string detail = {});
 
+  /// Whether `fix` is what the leader's bounds allow from `from` (see GateLimits).
+  bool plausible(const LeaderFix& from, const LeaderFix& fix) const;
+
   const ais::LocalNedFrame& frame_;
   Identity ids_;
+  GateLimits limits_;
+  std::optional<LeaderFix> last_leader_;   ///< the newest accepted leader fix
+  std::optional<LeaderFix> last_outlier_;  ///< the newest outlier, while a run of them lasts
+  int outlier_run_ = 0;                    ///< consistent outliers in a row
   std::optional<Newest> newest_leader_, newest_own_;
   StreamCounts leader_, own_;
 };
@@ -163,7 +200,7 @@ enum class BetweenSamples : std::uint8_t {
   /// and with output feedback (t3.3) that is enough to lose the formation by metres.
   kExtrapolate,
 };
-inline constexpr double kExtrapolateIntervals = 2.0;
+inline constexpr double kExtrapolateIntervals = control::kExtrapolateIntervals;
 std::string_view between_samples_name(BetweenSamples b);  ///< "hold", "extrapolate"
 
 /// Applies `mode` to a step's measurements at scenario Unix time now_unix_ns: kExtrapolate
@@ -226,6 +263,96 @@ Eigen::Vector3d leader_pose_at(const LeaderFix& newest, const std::optional<Lead
 inline constexpr double kPredictAfterS = 1.0;
 inline constexpr double kSafeAfterS = 10.0;
 ais::CoordinationMode mode_for(bool have_command, double report_age_s);
+
+/// The issue's names of the modes: "unspecified", "waiting", "coordinating", "coasting"
+/// (MODE_PREDICTING on the wire), "safe", "rejoining" (MODE_REENTERING).
+std::string_view mode_name(ais::CoordinationMode m);
+
+/// What the follower does once the leader's reports have been missing for safe_after_s.
+enum class SafePolicy : std::uint8_t {
+  kHold,       ///< keep following the predicted leader (last relative course and speed)
+  kSlowDown,   ///< keep predicting, but scale the thrust down to zero over slow_down_s, then
+               ///< stop commanding (the vessel's stale-command ramp and alarm take over)
+  kBreakAway,  ///< keep predicting, with the station moved out to break_away_distance_m on
+               ///< the same bearing: open the distance while the leader is unseen
+};
+std::string_view safe_policy_name(SafePolicy p);  ///< "hold", "slow_down", "break_away"
+
+/// Thresholds and policy of the declared modes (coordination.md sec. 10; issue 5):
+///   WAITING -> COORDINATING       inputs complete (a leader report and an own state)
+///   COORDINATING -> COASTING      newest report older than coast_after_s (the estimator
+///                                 predicts without correction; dead reckoning first)
+///   COASTING -> COORDINATING      reports fresh again before safe_after_s
+///   COASTING / REJOINING -> SAFE  report age beyond safe_after_s: alarm, safe_policy
+///   SAFE -> REJOINING             reports fresh again: the station is restored (break-away
+///                                 undone) and the thrust blends from the last command to
+///                                 the scheme's over rejoin_ramp_s, so there is no spike
+///   REJOINING -> COORDINATING     |e| under rejoin_error_m for rejoin_hold_s
+///   REJOINING -> COASTING         reports late again
+/// (On the wire COASTING is MODE_PREDICTING and REJOINING MODE_REENTERING.)
+struct ModeConfig {
+  double coast_after_s = kPredictAfterS;
+  double safe_after_s = kSafeAfterS;
+  SafePolicy safe_policy = SafePolicy::kSlowDown;
+  double slow_down_s = 5.0;
+  /// kBreakAway's station distance, m; 0: three times the station's distance.
+  double break_away_distance_m = 0.0;
+  double rejoin_ramp_s = 5.0;
+  double rejoin_error_m = 0.1;
+  double rejoin_hold_s = 5.0;
+};
+/// @throws std::invalid_argument naming the field unless 0 < coast_after_s < safe_after_s
+///         and every duration and distance is finite and >= 0 (rejoin_ramp_s, slow_down_s > 0).
+void validate(const ModeConfig& c);
+
+/// A mode change, for the log and the status.
+struct ModeChange {
+  ais::CoordinationMode from = ais::CoordinationMode::kWaiting;
+  ais::CoordinationMode to = ais::CoordinationMode::kWaiting;
+  std::string reason;
+};
+
+/// The follower's declared modes, stepped once per control step.
+class ModeMachine {
+ public:
+  explicit ModeMachine(ModeConfig config);
+
+  /// @param t_s the step's scenario time.
+  /// @param inputs_complete the scheme could step (a leader report and an own state came).
+  /// @param report_age_s age of the newest leader report (none before the first).
+  /// @param position_error_m measured |x - x_r| (none when not measurable yet).
+  /// @return the change this step made, if any.
+  std::optional<ModeChange> step(double t_s, bool inputs_complete,
+                                 std::optional<double> report_age_s,
+                                 std::optional<double> position_error_m);
+
+  ais::CoordinationMode mode() const { return mode_; }
+  /// When the current mode began, scenario s.
+  double since_s() const { return since_s_; }
+  /// Whether to send commands at t_s (not in WAITING, not in SAFE with kSlowDown once the
+  /// thrust has ramped to zero).
+  bool commanding(double t_s) const;
+  /// The factor on the scheme's thrust at t_s: 1, or kSlowDown's ramp in SAFE.
+  double thrust_scale(double t_s) const;
+  /// REJOINING's blend weight of the scheme's thrust at t_s, in [0, 1] (1 outside REJOINING).
+  double rejoin_weight(double t_s) const;
+  const ModeConfig& config() const { return config_; }
+
+ private:
+  ModeChange enter(ais::CoordinationMode to, double t_s, std::string reason);
+
+  ModeConfig config_;
+  ais::CoordinationMode mode_ = ais::CoordinationMode::kWaiting;
+  double since_s_ = 0.0;
+  std::optional<double> settled_since_s_;  ///< REJOINING: |e| under the threshold since
+};
+
+/// The measured error of `own` against the station of the leader brought to the own fix's
+/// time (as make_status), or none without both fixes.
+std::optional<LeaderFrameError> measured_error(const std::optional<LeaderFix>& newest_leader,
+                                               const std::optional<LeaderFix>& previous_leader,
+                                               const std::optional<OwnFix>& own,
+                                               const control::ReferenceOffset& offset);
 
 /// Arrival rate of the newest reports (from their source times) and recent saturation.
 class LinkTracker {

@@ -26,7 +26,15 @@
 // scenario grid) waits up to --report-grace-ms (at most half a period) for it, so the report
 // is used at once rather than one control period later. No
 // command before both a leader report and an own-ship state (state feedback: with body
-// velocity) arrived, and none in safe mode (newest report older than kSafeAfterS = 10 s).
+// velocity) arrived. Modes (follower::ModeMachine, every change logged and in
+// CoordinationStatus): COORDINATING; COASTING once the newest report is older than
+// --coast-after-s (1 s); SAFE beyond --safe-after-s (10 s), with --safe-policy (slow_down:
+// thrust to zero over --slow-down-s, then no commands, so the vessel's stale alarm and ramp
+// take over; hold; break_away); REJOINING when reports return (station restored, thrust blended
+// from the last command over --rejoin-ramp-s), COORDINATING once |e| < --rejoin-error-m for
+// --rejoin-hold-s. Reports stamped beyond now + --future-tolerance-s, or off the track the
+// leader's speed and acceleration bounds allow (--leader-max-speed-mps, --leader-max-accel-mps2,
+// --position-tolerance-m), are dropped and counted.
 //
 // Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
 // line or scenario, or DDS failed at start (the message names what); 2 the scheme failed
@@ -139,8 +147,14 @@ struct Inbox {
   /// Other follower instances seen publishing CoordinationStatus for the own vessel.
   std::vector<std::uint32_t> other_followers;
 
-  Inbox(const ais::LocalNedFrame& frame, follower::Identity ids)
-      : gate(frame, ids), setpoints(ids) {}
+  /// The control loop's clock once it exists (the future-stamp check), under `mutex`.
+  const dds::ScaledClock* clock = nullptr;
+  std::optional<std::int64_t> now_unix_ns() const {
+    return clock ? std::optional<std::int64_t>(clock->now_unix_ns()) : std::nullopt;
+  }
+
+  Inbox(const ais::LocalNedFrame& frame, follower::Identity ids, follower::GateLimits limits)
+      : gate(frame, ids, limits), setpoints(ids) {}
 };
 
 /// Logs a rejection once per burst (a run of rejections on one stream); unexpected MMSIs and
@@ -182,6 +196,8 @@ int run_follower(int argc, char** argv) {
   double command_valid_wall_ms = 100.0;
   double report_grace_ms = 5.0;
   follower::BetweenSamples between = follower::BetweenSamples::kExtrapolate;
+  follower::GateLimits limits;
+  follower::ModeConfig modes;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -226,6 +242,60 @@ int run_follower(int argc, char** argv) {
               {"hold", follower::BetweenSamples::kHold}},
           CLI::ignore_case))
       ->default_str("extrapolate");
+  app.add_option("--future-tolerance-s", limits.future_tolerance_s,
+                 "Drop a sample stamped more than this (scenario s) ahead of this process's now")
+      ->check(positive_up_to(3600.0, "S"))
+      ->capture_default_str();
+  app.add_option("--leader-max-speed-mps", limits.leader_max_speed_mps,
+                 "Leader speed bound: a report implying more is an outlier (dropped, counted)")
+      ->check(positive_up_to(1000.0, "MPS"))
+      ->capture_default_str();
+  app.add_option("--leader-max-accel-mps2", limits.leader_max_accel_mps2,
+                 "Leader acceleration bound: a report further off its dead-reckoned track than "
+                 "0.5 a dt^2 + --position-tolerance-m is an outlier")
+      ->check(positive_up_to(100.0, "MPS2"))
+      ->capture_default_str();
+  app.add_option("--position-tolerance-m", limits.position_tolerance_m,
+                 "Position error the leader's reports may have (GNSS, quantization), m")
+      ->check(positive_up_to(1e4, "M"))
+      ->capture_default_str();
+  app.add_option("--reanchor-after", limits.reanchor_after,
+                 "Consecutive mutually consistent outliers that re-anchor the leader's track")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--coast-after-s", modes.coast_after_s,
+                 "Report age (scenario s) after which the follower is COASTING (predicting without "
+                 "correction)")
+      ->capture_default_str();
+  app.add_option("--safe-after-s", modes.safe_after_s,
+                 "Report age (scenario s) after which it declares SAFE and applies --safe-policy")
+      ->capture_default_str();
+  app.add_option("--safe-policy", modes.safe_policy,
+                 "In SAFE: hold (keep following the predicted leader), slow_down (thrust to zero "
+                 "over --slow-down-s, then no commands: the vessel's stale alarm) or break_away "
+                 "(station moved out to --break-away-distance-m while predicting)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, follower::SafePolicy>{
+              {"hold", follower::SafePolicy::kHold},
+              {"slow_down", follower::SafePolicy::kSlowDown},
+              {"break_away", follower::SafePolicy::kBreakAway}},
+          CLI::ignore_case))
+      ->default_str("slow_down");
+  app.add_option("--slow-down-s", modes.slow_down_s,
+                 "slow_down: scenario s over which the thrust ramps to zero")
+      ->capture_default_str();
+  app.add_option("--break-away-distance-m", modes.break_away_distance_m,
+                 "break_away: station distance in SAFE, m (0: three times the station's)")
+      ->capture_default_str();
+  app.add_option("--rejoin-ramp-s", modes.rejoin_ramp_s,
+                 "REJOINING: scenario s over which the thrust blends from the last command to the "
+                 "scheme's (no spike when reports return)")
+      ->capture_default_str();
+  app.add_option("--rejoin-error-m", modes.rejoin_error_m,
+                 "REJOINING ends (COORDINATING) once |e| stays under this, m ...")
+      ->capture_default_str();
+  app.add_option("--rejoin-hold-s", modes.rejoin_hold_s, "... for this many scenario s")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -252,6 +322,7 @@ int run_follower(int argc, char** argv) {
   try {
     frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
     law = sim::make_coordination_law(setup);
+    follower::validate(modes);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
     return kBadInput;
@@ -261,6 +332,7 @@ int run_follower(int argc, char** argv) {
   participant_options.domain_id = fleet.domain;
   participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  participant_options.fault_profile = fleet.fault_profile;
   std::string profiles_file;
   try {
     profiles_file = dds::resolve_profiles_file(participant_options);
@@ -295,7 +367,7 @@ int run_follower(int argc, char** argv) {
 
   service::install_signal_handlers();
 
-  Inbox inbox(*frame, ids);
+  Inbox inbox(*frame, ids, limits);
   std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0, steps = 0;
   std::uint64_t setpoints_applied = 0, setpoints_refused = 0, report_waits = 0;
   std::string stop_reason = "duration";
@@ -314,31 +386,34 @@ int run_follower(int argc, char** argv) {
       participant.emplace(participant_options);
       command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
       status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
-      position_in.emplace(
-          *participant, kPositionTopic, "position_report_reader",
-          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
-            const ais::PositionReport plain = dds::to_plain(msg);
-            std::lock_guard<std::mutex> lock(inbox.mutex);
-            const follower::Verdict<follower::LeaderFix> v = inbox.gate.accept(plain);
-            if (v) {
-              if (inbox.leader_burst) spdlog::info("{} samples valid again", kPositionTopic);
-              inbox.leader_burst = false;
-              inbox.previous_leader = inbox.newest_leader;
-              inbox.newest_leader = v.value;
-              inbox.newest_leader_ns.store(v.value->source_time_ns, std::memory_order_release);
-              inbox.fresh_leader = v.value;
-              inbox.link.on_report(v.value->source_time_ns);
-              inbox.leader_arrived.notify_one();
-            } else {
-              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number, inbox.leader_burst,
-                         inbox.gate.leader_counts());
-            }
-          }));
+      position_in.emplace(*participant, kPositionTopic, "position_report_reader",
+                          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
+                            const ais::PositionReport plain = dds::to_plain(msg);
+                            std::lock_guard<std::mutex> lock(inbox.mutex);
+                            const follower::Verdict<follower::LeaderFix> v =
+                                inbox.gate.accept(plain, inbox.now_unix_ns());
+                            if (v) {
+                              if (inbox.leader_burst)
+                                spdlog::info("{} samples valid again", kPositionTopic);
+                              inbox.leader_burst = false;
+                              inbox.previous_leader = inbox.newest_leader;
+                              inbox.newest_leader = v.value;
+                              inbox.newest_leader_ns.store(v.value->source_time_ns,
+                                                           std::memory_order_release);
+                              inbox.fresh_leader = v.value;
+                              inbox.link.on_report(v.value->source_time_ns);
+                              inbox.leader_arrived.notify_one();
+                            } else {
+                              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
+                                         inbox.leader_burst, inbox.gate.leader_counts());
+                            }
+                          }));
       own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader",
                      OwnStateReader::Callback([&inbox](const dds::OwnShipState& msg) {
                        const ais::OwnShipState plain = dds::to_plain(msg);
                        std::lock_guard<std::mutex> lock(inbox.mutex);
-                       const follower::Verdict<follower::OwnFix> v = inbox.gate.accept(plain);
+                       const follower::Verdict<follower::OwnFix> v =
+                           inbox.gate.accept(plain, inbox.now_unix_ns());
                        if (v) {
                          if (inbox.own_burst) {
                            spdlog::info("{} samples valid again", kOwnStateTopic);
@@ -397,11 +472,31 @@ int run_follower(int argc, char** argv) {
                            std::chrono::system_clock::time_point(
                                std::chrono::duration_cast<std::chrono::system_clock::duration>(
                                    std::chrono::nanoseconds(epoch_unix_ns))));
+    // The listeners check stamps against it from now on, and stop before it goes.
+    struct ClockInInbox {
+      Inbox& inbox;
+      ClockInInbox(Inbox& i, const dds::ScaledClock& c) : inbox(i) {
+        std::lock_guard<std::mutex> lock(inbox.mutex);
+        inbox.clock = &c;
+      }
+      ~ClockInInbox() {
+        std::lock_guard<std::mutex> lock(inbox.mutex);
+        inbox.clock = nullptr;
+      }
+      ClockInInbox(const ClockInInbox&) = delete;
+      ClockInInbox& operator=(const ClockInInbox&) = delete;
+    } clock_in_inbox(inbox, clock);
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.
     std::jthread watcher = service::stop_clock_on_signal(clock);
 
     std::optional<control::CoordinationCommand> last_command;
+    follower::ModeMachine machine(modes);
+    /// The station to go back to after a break-away (set while broken away).
+    std::optional<control::ReferenceOffset> station_to_restore;
+    /// The last thrust sent (zero while not commanding): REJOINING blends from it.
+    Eigen::Vector3d last_sent_tau = Eigen::Vector3d::Zero(),
+                    rejoin_from_tau = Eigen::Vector3d::Zero();
     std::array<bool, 3> last_saturated{};
     ais::CoordinationMode mode = ais::CoordinationMode::kWaiting;
     follower::Waiting waiting = follower::Waiting::kNone;
@@ -426,6 +521,7 @@ int run_follower(int argc, char** argv) {
       // ---- take what arrived -----------------------------------------------------------------
       follower::Assembly assembly;
       std::optional<follower::LeaderFix> newest_leader, previous_leader;
+      std::optional<follower::OwnFix> own_now;
       std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> setpoints;
       {
         std::unique_lock<std::mutex> lock(inbox.mutex);
@@ -467,6 +563,7 @@ int run_follower(int argc, char** argv) {
         }
         newest_leader = inbox.newest_leader;
         previous_leader = inbox.previous_leader;
+        own_now = inbox.own;
         setpoints.swap(inbox.pending_setpoints);
       }
       for (const auto& [msg, offset] : setpoints) {
@@ -486,6 +583,13 @@ int run_follower(int argc, char** argv) {
               "setpoint refused sequence_number={} reason=\"feedback change at run time "
               "is not supported\"",
               msg.sequence_number);
+          continue;
+        }
+        if (station_to_restore) {  // broken away: the new station applies when rejoining
+          station_to_restore = offset;
+          ++setpoints_applied;
+          spdlog::info("setpoint held sequence_number={} (broken away; applied when rejoining)",
+                       msg.sequence_number);
           continue;
         }
         try {
@@ -539,22 +643,60 @@ int run_follower(int argc, char** argv) {
           inbox.link.on_step(last_saturated[0] || last_saturated[1] || last_saturated[2]);
         }
       }
-      const ais::CoordinationMode new_mode = follower::mode_for(
-          last_command.has_value() && waiting == follower::Waiting::kNone, report_age_s);
-      if (new_mode != mode) {
-        if (new_mode == ais::CoordinationMode::kSafe) {
-          spdlog::warn("safe mode t_s={:.3f} report_age_s={:.3f} (commands stopped)", t_s,
-                       report_age_s);
-        } else {
-          spdlog::info("mode={} t_s={:.3f} report_age_s={:.3f}", static_cast<int>(new_mode), t_s,
-                       report_age_s);
+      // ---- modes (follower::ModeMachine) -----------------------------------------------------
+      const std::optional<follower::LeaderFrameError> error_now = follower::measured_error(
+          newest_leader, previous_leader, own_now, law->front_end().reference());
+      const std::optional<double> error_m =
+          error_now ? std::optional<double>(std::hypot(error_now->along_m, error_now->across_m))
+                    : std::nullopt;
+      if (const std::optional<follower::ModeChange> change = machine.step(
+              t_s, assembly.measurements.has_value(),
+              newest_leader ? std::optional<double>(report_age_s) : std::nullopt, error_m)) {
+        const bool to_safe = change->to == ais::CoordinationMode::kSafe;
+        const auto log_level = to_safe ? spdlog::level::warn : spdlog::level::info;
+        spdlog::log(log_level, "mode from={} to={} t_s={:.3f} reason=\"{}\"{}",
+                    follower::mode_name(change->from), follower::mode_name(change->to), t_s,
+                    change->reason,
+                    to_safe ? fmt::format(" alarm=leader_reports_stale policy={}",
+                                          follower::safe_policy_name(modes.safe_policy))
+                            : std::string());
+        if (to_safe && modes.safe_policy == follower::SafePolicy::kBreakAway &&
+            !station_to_restore) {
+          control::ReferenceOffset away = law->front_end().reference();
+          station_to_restore = away;
+          away.distance_m = modes.break_away_distance_m > 0.0 ? modes.break_away_distance_m
+                                                              : 3.0 * away.distance_m;
+          try {
+            law->set_reference(away);
+            spdlog::warn("break away t_s={:.3f} distance_m={} (station kept for the rejoin)", t_s,
+                         away.distance_m);
+          } catch (const std::invalid_argument& e) {
+            spdlog::error("break away refused t_s={:.3f} reason=\"{}\"", t_s, e.what());
+          }
         }
-        mode = new_mode;
+        if (change->to == ais::CoordinationMode::kReentering) {
+          rejoin_from_tau = last_sent_tau;
+          if (station_to_restore) {
+            try {
+              law->set_reference(*station_to_restore);
+              spdlog::info("station restored t_s={:.3f} distance_m={}", t_s,
+                           station_to_restore->distance_m);
+            } catch (const std::invalid_argument& e) {
+              spdlog::error("station restore refused t_s={:.3f} reason=\"{}\"", t_s, e.what());
+            }
+            station_to_restore.reset();
+          }
+        }
       }
-      if (assembly.measurements && mode != ais::CoordinationMode::kSafe) {
+      mode = machine.mode();
+      if (assembly.measurements && machine.commanding(t_s)) {
+        Eigen::Vector3d tau_b = last_command->tau_b * machine.thrust_scale(t_s);
+        const double w = machine.rejoin_weight(t_s);
+        if (w < 1.0) tau_b = w * tau_b + (1.0 - w) * rejoin_from_tau;
         const ais::ThrustCommand cmd = follower::make_command(
             ids, follower_id, static_cast<std::uint64_t>(k), now_unix_ns, valid_for_ns,
-            newest_leader ? newest_leader->source_time_ns : 0, last_command->tau_b);
+            newest_leader ? newest_leader->source_time_ns : 0, tau_b);
+        last_sent_tau = tau_b;
         if (command_out->write(dds::to_dds(cmd))) {
           ++commands_sent;
           write_burst = false;
@@ -565,6 +707,8 @@ int run_follower(int argc, char** argv) {
           }
           write_burst = true;
         }
+      } else {
+        last_sent_tau.setZero();
       }
 
       // ---- status ----------------------------------------------------------------------------

@@ -312,6 +312,7 @@ int run_monitor(int argc, char** argv) {
   participant_options.domain_id = fleet.domain;
   participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  participant_options.fault_profile = fleet.fault_profile;
   std::string profiles_file;
   try {
     profiles_file = dds::resolve_profiles_file(participant_options);

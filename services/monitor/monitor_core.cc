@@ -103,11 +103,11 @@ std::string_view mode_name(ais::CoordinationMode mode) {
     case ais::CoordinationMode::kCoordinating:
       return "coordinating";
     case ais::CoordinationMode::kPredicting:
-      return "predicting";
+      return "coasting";  // MODE_PREDICTING
     case ais::CoordinationMode::kSafe:
       return "safe";
     case ais::CoordinationMode::kReentering:
-      return "reentering";
+      return "rejoining";  // MODE_REENTERING
     case ais::CoordinationMode::kUnspecified:
       break;
   }

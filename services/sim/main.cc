@@ -4,11 +4,13 @@
 //                 [--steady-from S] [--plot DIR]
 //   alongside-sim --compare SCENARIO SCENARIO [...] [--set ...] [--steady-from S] [--out DIR]
 //   alongside-sim --study robustness --out DIR [--study-scenarios ID,ID,...] [--set ...]
+//   alongside-sim --study degradation --out DIR [--study-scenarios ...] [--study-seeds N]
 //
 // SCENARIO is a builtin id (--list-scenarios) or a .pbtxt / .json file; default t5.1.
 // --compare runs the scenarios one after the other and prints a markdown table, one row per
 // scenario; with --out also compare.md, one CSV per scenario and overlaid figures (compare.h).
-// --study runs every case of a study (common/sim/studies.h) on every scenario (study.h).
+// --study runs every case of a study (common/sim/studies.h) on every scenario (study.h);
+// --study degradation sweeps the link's loss rate and report period, several seeds a point.
 // --set and --steady-from apply to every run of --compare and --study.
 // Exit codes: 0 run(s) finished and finite; 1 bad command line or scenario; 2 a run produced a
 // non-finite signal (the summary says which and when, "finite": false); 3 an output could not
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> compare_args;
   std::string study_name, out_dir;
   std::vector<std::string> study_scenarios = sim::cli::default_study_scenarios();
+  int study_seeds = 5;
   CLI::Option* scenario_opt =
       app.add_option("scenario", scenario_arg,
                      "Builtin scenario id (" + joined(config::builtin_scenario_ids()) +
@@ -105,6 +108,14 @@ int main(int argc, char** argv) {
                      "scheme")
           ->delimiter(',')
           ->capture_default_str();
+  study_scenarios_opt->description(
+      "Comma-separated scenarios (ids or files) --study compares, usually one per scheme "
+      "(degradation: default t5.1,t5.2,t3.3)");
+  CLI::Option* study_seeds_opt =
+      app.add_option("--study-seeds", study_seeds,
+                     "Seeds per point of --study degradation (1..N; median and min-max)")
+          ->check(CLI::Range(1, 100))
+          ->capture_default_str();
   CLI::Option* out_opt = app.add_option(
       "--out", out_dir, "Output folder of --compare (optional) and --study (required)");
   compare_opt->excludes(scenario_opt)
@@ -114,6 +125,7 @@ int main(int argc, char** argv) {
       ->excludes(study_opt);
   study_opt->excludes(scenario_opt)->excludes(csv_opt)->excludes(summary_opt)->excludes(plot_opt);
   study_scenarios_opt->needs(study_opt);
+  study_seeds_opt->needs(study_opt);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
@@ -168,8 +180,12 @@ int main(int argc, char** argv) {
     batch.out_dir = out_dir;
     batch.stop_requested = [] { return g_signals.load() >= 1; };
     batch.abort_run = [] { return g_signals.load() >= 2; };
-    return *compare_opt ? sim::cli::run_compare(compare_args, batch, std::cout)
-                        : sim::cli::run_study(study_name, study_scenarios, batch, std::cout);
+    if (*compare_opt) return sim::cli::run_compare(compare_args, batch, std::cout);
+    if (study_name == "degradation") {
+      if (!*study_scenarios_opt) study_scenarios = sim::cli::default_degradation_scenarios();
+      return sim::cli::run_degradation_study(study_scenarios, study_seeds, batch, std::cout);
+    }
+    return sim::cli::run_study(study_name, study_scenarios, batch, std::cout);
   }
 
   config::Scenario scenario;

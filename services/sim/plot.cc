@@ -802,6 +802,17 @@ std::vector<std::string> render_plots(const std::string& csv_path, const std::st
                               stems, "render_plots");
 }
 
+std::vector<std::string> run_gnuplot_script(const std::string& out_dir,
+                                            const std::string& script_name,
+                                            const std::string& script,
+                                            const std::vector<std::string>& stems) {
+  if (script_name.empty() || script_name.find('/') != std::string::npos) {
+    throw std::runtime_error("run_gnuplot_script: script_name must be a plain file name");
+  }
+  fs::create_directories(out_dir);
+  return write_and_run_script(out_dir, script_name, script, stems, "run_gnuplot_script");
+}
+
 std::vector<std::string> render_overlay_plots(const OverlayPlotRequest& request) {
   if (request.runs.empty()) throw std::runtime_error("render_overlay_plots: no runs");
   if (request.figures.empty()) throw std::runtime_error("render_overlay_plots: no figures");

@@ -59,6 +59,18 @@ struct OverlayPlotRequest {
   std::vector<OverlayOutput> figures;
 };
 
+/// Writes `script` (a gnuplot script that reads the variable-free paths it names and writes
+/// <out_dir>/<stem>.png and .svg for every stem) as <out_dir>/<script_name>, runs
+/// `gnuplot -d` on it and checks that every file was written. For figures drawn by their own
+/// script (alongside-sim --study degradation).
+/// @return the paths of the files written.
+/// @throws std::runtime_error if the script cannot be written, gnuplot fails or a file is
+///         missing.
+std::vector<std::string> run_gnuplot_script(const std::string& out_dir,
+                                            const std::string& script_name,
+                                            const std::string& script,
+                                            const std::vector<std::string>& stems);
+
 /// Renders the overlaid figures of `request` with one gnuplot script (kept as
 /// <out_dir>/<script_name>, rerunnable with `gnuplot <script_name>`).
 /// @return the paths of the files written.

@@ -23,7 +23,8 @@
 // arrived by then acts on the plant steps up to t_k (up to one state period of latency).
 //
 // Stale commands: no fresh command for --command-timeout-s scenario seconds (or the command's
-// validity window over, or none yet): zero thrust; a warn "alarm commands stale" once per
+// validity window over, or none yet): the last thrust ramps to zero over --thrust-ramp-down-s
+// (zero before any command); a warn "alarm commands stale" once per
 // burst; and every OwnShipState carries navigation_status 2 (not under command) instead of 0
 // (under way using engine) while it lasts. OwnShipState has no alarm field; the IDL is
 // unchanged.
@@ -135,6 +136,7 @@ int run_vessel(int argc, char** argv) {
   std::string call_sign = "SUPPLY1";
   double command_timeout_s = 0.5;
   std::string latency_log_path;
+  double ramp_down_s = 1.0;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -169,6 +171,11 @@ int run_vessel(int argc, char** argv) {
                  "Write a CSV row per leader report whose command reached this process: "
                  "leader report source time -> command arrival, in wall-clock ns (the latency "
                  "benchmark's pipeline figure; tests/bench/latency/alongside_latency_bench)");
+  app.add_option("--thrust-ramp-down-s", ramp_down_s,
+                 "When commands go stale, the last thrust ramps linearly to zero over this many "
+                 "scenario seconds (0: zero at once)")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -205,7 +212,8 @@ int run_vessel(int argc, char** argv) {
   std::optional<ais::LocalNedFrame> frame;
   try {
     frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
-    shared.twin.emplace(setup, mmsi, epoch_unix_ns, command_timeout_ns);
+    shared.twin.emplace(setup, mmsi, epoch_unix_ns, command_timeout_ns,
+                        std::llround(ramp_down_s * 1e9));
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
     return kBadInput;
@@ -215,6 +223,7 @@ int run_vessel(int argc, char** argv) {
   participant_options.domain_id = fleet.domain;
   participant_options.profiles_file = fleet.profiles;
   participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  participant_options.fault_profile = fleet.fault_profile;
   std::string profiles_file;
   try {
     profiles_file = dds::resolve_profiles_file(participant_options);
@@ -369,9 +378,10 @@ int run_vessel(int argc, char** argv) {
       if (thrust.stale && !stale) {
         ++counts.stale_alarms;
         spdlog::warn(
-            "alarm commands stale t_s={:.3f} command_timeout_s={} commands_accepted={}: zero "
-            "thrust, navigation_status=2 (not under command) until a fresh command",
-            t_s, command_timeout_s, commands.accepted);
+            "alarm commands stale t_s={:.3f} command_timeout_s={} commands_accepted={}: thrust "
+            "ramps to zero over thrust_ramp_down_s={}, navigation_status=2 (not under command) "
+            "until a fresh command",
+            t_s, command_timeout_s, commands.accepted, ramp_down_s);
       } else if (!thrust.stale && stale) {
         spdlog::info("commands fresh t_s={:.3f} commands_accepted={}", t_s, commands.accepted);
       }

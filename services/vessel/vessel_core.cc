@@ -1,5 +1,6 @@
 #include "services/vessel/vessel_core.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -60,7 +61,8 @@ const char* verdict_name(CommandVerdict v) {
 }
 
 VesselTwin::VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi,
-                       std::int64_t epoch_unix_ns, std::int64_t command_timeout_ns)
+                       std::int64_t epoch_unix_ns, std::int64_t command_timeout_ns,
+                       std::int64_t ramp_down_ns)
     : model_(setup.follower_params),
       limits_(setup.follower_thrust_limits),
       current_(setup.environment.current),
@@ -70,6 +72,7 @@ VesselTwin::VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi,
       mmsi_(mmsi),
       epoch_unix_ns_(epoch_unix_ns),
       command_timeout_ns_(positive_timeout(command_timeout_ns)),
+      ramp_down_ns_(ramp_down_ns > 0 ? ramp_down_ns : 0),
       dt_p_s_(plant_step(setup)),
       state_(setup.follower_initial) {}
 
@@ -134,10 +137,27 @@ bool VesselTwin::fresh_at(std::int64_t t_ns) const {
 
 AppliedThrust VesselTwin::thrust_at(std::int64_t t_ns) const {
   AppliedThrust out;
-  if (!fresh_at(t_ns)) return out;
-  const ais::ThrustCommand& c = *command_in_force(t_ns);
-  out.stale = false;
+  const ais::ThrustCommand* in_force = command_in_force(t_ns);
+  if (in_force == nullptr) return out;
+  const ais::ThrustCommand& c = *in_force;
   out.tau_b = Eigen::Vector3d(c.force_x_n, c.force_y_n, c.moment_z_nm);
+  if (!fresh_at(t_ns)) {
+    const std::int64_t source_ns = c.source_time_ns - epoch_unix_ns_;
+    const std::int64_t stale_from_ns =
+        std::min(source_ns + command_timeout_ns_, source_ns + c.valid_for_ns);
+    const double left = ramp_down_ns_ > 0 ? 1.0 - static_cast<double>(t_ns - stale_from_ns) /
+                                                      static_cast<double>(ramp_down_ns_)
+                                          : 0.0;
+    if (!(left > 0.0)) {
+      out.tau_b.setZero();
+      return out;
+    }
+    out.tau_b *= std::min(left, 1.0);
+    out.ramping = true;
+    if (limits_) out.saturated = model::saturate(out.tau_b, *limits_);
+    return out;
+  }
+  out.stale = false;
   if (limits_) out.saturated = model::saturate(out.tau_b, *limits_);
   return out;
 }

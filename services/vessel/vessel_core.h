@@ -60,6 +60,7 @@ struct CommandCounts {
 struct AppliedThrust {
   Eigen::Vector3d tau_b = Eigen::Vector3d::Zero();  ///< after saturation; 0 when stale
   bool stale = true;       ///< no fresh command (never had one, timed out or window expired)
+  bool ramping = false;    ///< stale, and tau_b is the last command ramping down to zero
   bool saturated = false;  ///< the commanded thrust was clipped
 };
 
@@ -75,7 +76,10 @@ struct AppliedThrust {
 /// control step k from t_k), saturated by setup.follower_thrust_limits when the scenario
 /// enables them (disabled: applied unsaturated, as in sim::run), while it is fresh:
 ///   fresh at t  <=>  t - source_t <= command_timeout  and  t < source_t + valid_for
-/// Otherwise zero thrust and stale (also before the first command). The plant is integrated
+/// Otherwise stale: zero thrust, or, with a ramp-down time, the command's thrust scaled by
+/// 1 - (t - t_stale) / ramp_down down to zero (t_stale: when it stopped being fresh), so a
+/// lost link does not drop the thrust in one step (issue 5: "stale commands -> thrust ramps
+/// down and an alarm"). Zero before the first command. The plant is integrated
 /// up to a state tick only after the clock reached it, so only commands that had arrived by
 /// then take part: one that arrives after the plant passed its source time applies from the
 /// next plant step on. (Applying the newest arrival to every plant step since the last tick
@@ -90,8 +94,10 @@ class VesselTwin {
  public:
   /// @throws std::invalid_argument if plant_rate_hz is not finite and > 0, or
   /// command_timeout_ns <= 0.
+  /// @param ramp_down_ns when commands go stale, the last one's thrust ramps linearly to zero
+  ///        over this (scenario ns) instead of stopping at once; 0: zero at once.
   VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi, std::int64_t epoch_unix_ns,
-             std::int64_t command_timeout_ns);
+             std::int64_t command_timeout_ns, std::int64_t ramp_down_ns = 0);
 
   /// Judges a command arriving at scenario time now_ns; an accepted one replaces the command
   /// in force.
@@ -125,6 +131,7 @@ class VesselTwin {
   std::uint32_t mmsi_;
   std::int64_t epoch_unix_ns_;
   std::int64_t command_timeout_ns_;
+  std::int64_t ramp_down_ns_;
   double dt_p_s_;
   std::int64_t steps_ = 0;
   model::VesselState state_;

@@ -68,7 +68,8 @@ add_dependencies(monitor_process_test alongside-monitor)
 alongside_add_gtest(unrep_fleet_test
   SOURCES unrep_fleet_test.cc
   LIBS alongside::sim alongside::config nlohmann_json::nlohmann_json
-  LABELS integration)
+  LABELS integration
+  RESOURCE_LOCK alongside_whole_fleet)
 target_compile_definitions(unrep_fleet_test PRIVATE
   ALONGSIDE_LEADER_BIN="$<TARGET_FILE:alongside-leader>"
   ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"
@@ -77,3 +78,13 @@ target_compile_definitions(unrep_fleet_test PRIVATE
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(unrep_fleet_test alongside-leader alongside-vessel alongside-follower
   alongside-monitor)
+
+# The in-process fault transport (issue 5): two participants in one process on a claimed
+# test domain, one with a fault profile written by the test (loss, bursts, blackout,
+# duplicates, reordering, delay, discovery untouched, profile selection, bad profiles).
+alongside_add_gtest(fault_transport_test
+  SOURCES fault_transport_test.cc
+  LIBS alongside::dds_runtime alongside::dds_fault
+  LABELS integration)
+target_compile_definitions(fault_transport_test PRIVATE
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")

@@ -185,9 +185,9 @@ TEST(FleetProcess, ADeadChildIsReportedAndTheOthersKeepRunningUntilSigint) {
       "process died name=leader pid=" + std::to_string(*leader) + " signal=SIGKILL", 20s))
       << fleet.err();
   EXPECT_TRUE(fleet.process().wait_for_stderr("fleet continues running=2", 5s)) << fleet.err();
-  // The others are still at work: the follower notices the silent leader (safe mode after 10
+  // The others are still at work: the follower notices the silent leader (mode to=safe after 10
   // scenario s) and the vessel goes on publishing its state.
-  EXPECT_TRUE(wait_for_file_text(log_dir / "follower.log", "safe mode", 30s)) << fleet.err();
+  EXPECT_TRUE(wait_for_file_text(log_dir / "follower.log", "to=safe", 30s)) << fleet.err();
   const std::size_t vessel_lines = slurp(log_dir / "vessel.log").size();
   const auto until = std::chrono::steady_clock::now() + 20s;
   while (slurp(log_dir / "vessel.log").size() == vessel_lines &&

@@ -256,11 +256,37 @@ TEST(FollowerProcess, HelpListsEveryOption) {
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0);
   const std::string out = follower.stdout_text();
-  for (const char* option :
-       {"--config", "--set", "--domain", "--profiles", "--time-scale", "--epoch-unix-ns",
-        "--command-valid-wall-ms", "--report-grace-ms", "--between-samples", "--rate-hz",
-        "--leader-mmsi", "--vessel-mmsi", "--origin-lat-deg", "--origin-lon-deg",
-        "--status-rate-hz", "--duration-s", "--log-level", "--help"}) {
+  for (const char* option : {"--config",
+                             "--set",
+                             "--domain",
+                             "--profiles",
+                             "--time-scale",
+                             "--epoch-unix-ns",
+                             "--command-valid-wall-ms",
+                             "--report-grace-ms",
+                             "--between-samples",
+                             "--coast-after-s",
+                             "--safe-after-s",
+                             "--safe-policy",
+                             "--slow-down-s",
+                             "--break-away-distance-m",
+                             "--rejoin-ramp-s",
+                             "--rejoin-error-m",
+                             "--rejoin-hold-s",
+                             "--future-tolerance-s",
+                             "--leader-max-speed-mps",
+                             "--leader-max-accel-mps2",
+                             "--position-tolerance-m",
+                             "--reanchor-after",
+                             "--rate-hz",
+                             "--leader-mmsi",
+                             "--vessel-mmsi",
+                             "--origin-lat-deg",
+                             "--origin-lon-deg",
+                             "--status-rate-hz",
+                             "--duration-s",
+                             "--log-level",
+                             "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

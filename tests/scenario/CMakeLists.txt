@@ -11,3 +11,10 @@ alongside_add_gtest(fleet_twin_test
   SOURCES fleet_twin_test.cc
   LIBS alongside::leader_core alongside::vessel_core alongside::follower_core alongside::config
   LABELS scenario)
+
+# The simulator's link model (report period, loss, delay, blackouts) against the fleet twin,
+# and what losses and blackouts cost (issue 5).
+alongside_add_gtest(link_twin_test
+  SOURCES link_twin_test.cc
+  LIBS alongside::leader_core alongside::vessel_core alongside::follower_core alongside::config
+  LABELS scenario)

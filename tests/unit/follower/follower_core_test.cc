@@ -118,6 +118,34 @@ TEST(SampleGate, RejectsEachReasonAndCountsIt) {
   EXPECT_EQ(gate.leader_counts().lost, 2U);
 }
 
+TEST(SampleGate, OneJumpIsAnOutlierAConsistentRunReanchorsAndTheFutureIsDropped) {
+  SampleGate gate(frame(), kIds);  // default limits: 1 m/s^2, 0.5 m tolerance, 3 to re-anchor
+  ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 1, 0.0, 0.0, 0.1)));
+  ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 2, 0.01, 0.0, 0.1)));
+  // A corrupted (or spoofed) report 5 m away 0.1 s later: no leader does that.
+  const Verdict<LeaderFix> jump = gate.accept(report(kIds.leader_mmsi, 3, 5.0, 0.0, 0.1));
+  ASSERT_FALSE(jump);
+  EXPECT_EQ(*jump.reason, Reject::kOutlier);
+  EXPECT_NE(jump.detail.find("m off the track"), std::string::npos) << jump.detail;
+  // The track goes on where it was.
+  ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 4, 0.02, 0.0, 0.1)));
+  // Three in a row that agree with each other: the leader really is over there.
+  EXPECT_EQ(*gate.accept(report(kIds.leader_mmsi, 5, 20.0, 0.0, 0.1)).reason, Reject::kOutlier);
+  EXPECT_EQ(*gate.accept(report(kIds.leader_mmsi, 6, 20.0, 0.0, 0.1)).reason, Reject::kOutlier);
+  const Verdict<LeaderFix> anchored = gate.accept(report(kIds.leader_mmsi, 7, 20.0, 0.0, 0.1));
+  ASSERT_TRUE(anchored) << anchored.detail;
+  EXPECT_NEAR(anchored.value->eta_n.x(), 20.0, 1e-6);
+  EXPECT_EQ(gate.leader_counts().of(Reject::kOutlier), 3U);
+
+  // Stamped 2 s ahead of the receiver's now: dropped (tolerance 0.5 s); 0.2 s ahead: fine.
+  const ais::PositionReport ahead = report(kIds.leader_mmsi, 8, 20.0, 0.0, 0.1);
+  const Verdict<LeaderFix> future = gate.accept(ahead, ahead.source_time_ns - 2'000'000'000);
+  ASSERT_FALSE(future);
+  EXPECT_EQ(*future.reason, Reject::kFuture);
+  EXPECT_TRUE(gate.accept(ahead, ahead.source_time_ns - 200'000'000));
+  EXPECT_EQ(gate.leader_counts().errors(), 4U);
+}
+
 TEST(SampleGate, OwnStateRotatesBodyVelocityToNed) {
   SampleGate gate(frame(), kIds);
   const auto v = gate.accept(own_state(0, 1.0, 2.0, kPi / 2));  // heading east
@@ -344,6 +372,59 @@ TEST(BetweenSamples, OwnPoseWithoutVelocityUsesTheTwoNewestFixesAndNeverGoesBack
   EXPECT_NEAR(own_pose_at(newest, prev, 1'030'000'000).y(), 0.006, 1e-12);
   EXPECT_EQ(own_pose_at(newest, prev, 1'010'000'000), newest.eta_n);
   EXPECT_EQ(own_pose_at(newest, std::nullopt, 1'030'000'000), newest.eta_n);
+}
+
+TEST(ModeMachine, CoastsGoesSafeRejoinsAndSettlesOnTheConfiguredThresholds) {
+  using M = ais::CoordinationMode;
+  ModeConfig config;  // coast 1 s, safe 10 s, slow down over 5 s, rejoin ramp 5 s, 0.1 m / 5 s
+  ModeMachine m(config);
+  EXPECT_FALSE(m.step(0.0, false, std::nullopt, std::nullopt).has_value());
+  EXPECT_EQ(m.mode(), M::kWaiting);
+  EXPECT_FALSE(m.commanding(0.0));
+  EXPECT_EQ(m.step(0.01, true, 0.01, 1.0)->to, M::kCoordinating);
+  EXPECT_FALSE(m.step(5.0, true, 0.05, 0.01).has_value());
+  const auto coast = m.step(6.0, true, 1.2, 0.01);
+  ASSERT_TRUE(coast.has_value());
+  EXPECT_EQ(coast->from, M::kCoordinating);
+  EXPECT_EQ(coast->to, M::kPredicting);
+  EXPECT_NE(coast->reason.find("report_age_s=1.2"), std::string::npos) << coast->reason;
+  EXPECT_EQ(m.step(7.0, true, 0.1, 0.01)->to, M::kCoordinating);  // back before safe
+  EXPECT_EQ(m.step(8.5, true, 1.5, 0.01)->to, M::kPredicting);
+  EXPECT_EQ(m.step(17.5, true, 10.5, 0.3)->to, M::kSafe);
+  // kSlowDown: the thrust scale ramps to zero over 5 s, then no more commands.
+  EXPECT_DOUBLE_EQ(m.thrust_scale(17.5), 1.0);
+  EXPECT_NEAR(m.thrust_scale(20.0), 0.5, 1e-12);
+  EXPECT_TRUE(m.commanding(20.0));
+  EXPECT_FALSE(m.commanding(22.6));
+  // Reports back: REJOINING, the scheme's thrust weight ramps up over 5 s.
+  EXPECT_EQ(m.step(30.0, true, 0.0, 0.5)->to, M::kReentering);
+  EXPECT_DOUBLE_EQ(m.thrust_scale(30.0), 1.0);
+  EXPECT_NEAR(m.rejoin_weight(31.0), 0.2, 1e-12);
+  EXPECT_FALSE(m.step(31.0, true, 0.05, 0.05).has_value());  // under 0.1 m since 31 s
+  EXPECT_FALSE(m.step(34.0, true, 0.05, 0.2).has_value());   // out again: the hold restarts
+  EXPECT_FALSE(m.step(35.0, true, 0.05, 0.05).has_value());
+  EXPECT_FALSE(m.step(39.9, true, 0.05, 0.05).has_value());
+  EXPECT_EQ(m.step(40.0, true, 0.05, 0.05)->to, M::kCoordinating);
+  EXPECT_DOUBLE_EQ(m.rejoin_weight(40.0), 1.0);
+}
+
+TEST(ModeMachine, ReportsLateAgainWhileRejoiningCoastAndABadConfigIsNamed) {
+  using M = ais::CoordinationMode;
+  ModeMachine m(ModeConfig{});
+  m.step(0.0, true, 0.0, 0.0);
+  m.step(20.0, true, 11.0, 0.0);
+  ASSERT_EQ(m.mode(), M::kSafe);
+  ASSERT_EQ(m.step(25.0, true, 0.0, 1.0)->to, M::kReentering);
+  EXPECT_EQ(m.step(27.0, true, 1.5, 1.0)->to, M::kPredicting);
+  ModeConfig bad;
+  bad.safe_after_s = 0.5;  // not beyond coast_after_s
+  try {
+    ModeMachine rejected(bad);
+    ADD_FAILURE() << "accepted safe_after_s below coast_after_s";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("safe_after_s"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(safe_policy_name(SafePolicy::kBreakAway), "break_away");
 }
 
 TEST(Builders, CommandAndStatusPassValidation) {

@@ -258,6 +258,27 @@ TEST(VesselTwin, ACommandIsInForceFromItsSourceTimeNotBefore) {
   EXPECT_DOUBLE_EQ(twin.thrust_at(100'000'000).tau_b.x(), 2.0);
 }
 
+TEST(VesselTwin, StaleThrustRampsDownToZeroOverTheRampTime) {
+  // Timeout 0.5 s, validity 10 s: stale from t = 0.5 s, zero from t = 1.5 s.
+  VesselTwin twin(t51(), kMmsi, kEpochNs, 500'000'000, 1'000'000'000);
+  ASSERT_EQ(twin.offer(command(1, 0, 4.0, 10 * kSecondNs), 0), CommandVerdict::kAccepted);
+  EXPECT_FALSE(twin.thrust_at(400'000'000).stale);
+  EXPECT_DOUBLE_EQ(twin.thrust_at(400'000'000).tau_b.x(), 4.0);
+  const AppliedThrust quarter = twin.thrust_at(750'000'000);  // a quarter into the ramp
+  EXPECT_TRUE(quarter.stale);
+  EXPECT_TRUE(quarter.ramping);
+  EXPECT_NEAR(quarter.tau_b.x(), 3.0, 1e-12);
+  EXPECT_NEAR(quarter.tau_b.z(), -0.25 * 0.75, 1e-12);
+  const AppliedThrust done = twin.thrust_at(1'600'000'000);
+  EXPECT_TRUE(done.stale);
+  EXPECT_FALSE(done.ramping);
+  EXPECT_EQ(done.tau_b, Eigen::Vector3d::Zero());
+  // Without a ramp time: zero at once.
+  VesselTwin abrupt(t51(), kMmsi, kEpochNs, 500'000'000);
+  ASSERT_EQ(abrupt.offer(command(1, 0, 4.0, 10 * kSecondNs), 0), CommandVerdict::kAccepted);
+  EXPECT_EQ(abrupt.thrust_at(510'000'000).tau_b, Eigen::Vector3d::Zero());
+}
+
 TEST(VesselTwin, ConstantThrustIntegratesLikeStepRk4) {
   const sim::SimulationSetup setup = disturbed();
   VesselTwin twin(setup, kMmsi, kEpochNs, 100 * kSecondNs);
