@@ -422,6 +422,9 @@ std::optional<ModeChange> ModeMachine::step(double t_s, bool inputs_complete,
   switch (mode_) {
     case M::kUnspecified:
     case M::kWaiting:
+      if (inputs_complete && join_late_) {
+        return enter(M::kReentering, t_s, "inputs complete, joined a running fleet");
+      }
       if (inputs_complete) return enter(M::kCoordinating, t_s, "inputs complete");
       return std::nullopt;
     case M::kCoordinating:

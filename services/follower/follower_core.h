@@ -326,6 +326,11 @@ class ModeMachine {
                                  std::optional<double> report_age_s,
                                  std::optional<double> position_error_m);
 
+  /// A follower that starts into a running fleet (a restart) finds its vessel under way and
+  /// its estimator cold: it then enters REJOINING instead of COORDINATING when its inputs are
+  /// complete, so its thrust blends in from zero over rejoin_ramp_s.
+  void join_running_fleet() { join_late_ = true; }
+
   ais::CoordinationMode mode() const { return mode_; }
   /// When the current mode began, scenario s.
   double since_s() const { return since_s_; }
@@ -345,6 +350,7 @@ class ModeMachine {
   ais::CoordinationMode mode_ = ais::CoordinationMode::kWaiting;
   double since_s_ = 0.0;
   std::optional<double> settled_since_s_;  ///< REJOINING: |e| under the threshold since
+  bool join_late_ = false;
 };
 
 /// The measured error of `own` against the station of the leader brought to the own fix's

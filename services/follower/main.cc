@@ -98,6 +98,10 @@ constexpr int kSchemeFailed = 2;
 /// --report-grace-ms.
 constexpr std::chrono::microseconds kGraceSpin{300};
 
+/// Scenario time past the epoch at start beyond which the follower counts as joining a running
+/// fleet (a restart), not as starting with it.
+constexpr std::int64_t kJoinLateAfterNs = 1'000'000'000;
+
 constexpr const char* kPositionTopic = service::topics::kPositionReport;
 constexpr const char* kOwnStateTopic = service::topics::kOwnShipState;
 constexpr const char* kSetpointTopic = service::topics::kStationSetpoint;
@@ -505,6 +509,12 @@ int run_follower(int argc, char** argv) {
     // A late start on a shared epoch joins the control grid where it is now.
     const std::int64_t now0 = clock.now_ns();
     const std::int64_t k0 = now0 > 0 ? (now0 + period_ns - 1) / period_ns : 0;
+    if (now0 > kJoinLateAfterNs) {
+      machine.join_running_fleet();
+      spdlog::warn(
+          "joined a running fleet t_s={:.3f}: rejoining, thrust blended in over rejoin_ramp_s={}",
+          static_cast<double>(now0) * 1e-9, modes.rejoin_ramp_s);
+    }
     std::int64_t next_status_ns = k0 * period_ns;
     std::int64_t next_log_ns = k0 * period_ns + kLogPeriodNs;
     for (std::int64_t k = k0;; ++k) {

@@ -137,6 +137,7 @@ int run_vessel(int argc, char** argv) {
   double command_timeout_s = 0.5;
   std::string latency_log_path;
   double ramp_down_s = 1.0;
+  double commit_lag_ms = 50.0;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -175,6 +176,12 @@ int run_vessel(int argc, char** argv) {
                  "When commands go stale, the last thrust ramps linearly to zero over this many "
                  "scenario seconds (0: zero at once)")
       ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  app.add_option("--commit-lag-ms", commit_lag_ms,
+                 "The plant is committed this many scenario ms behind the clock, so commands up to "
+                 "that late still act from their source time (the published state is carried on "
+                 "to the tick)")
+      ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -233,6 +240,7 @@ int run_vessel(int argc, char** argv) {
   }
 
   const std::int64_t period_ns = std::llround(1e9 / rate_hz);
+  const double commit_lag_s = commit_lag_ms * 1e-3;
   const std::int64_t end_ns =
       duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
   spdlog::info(
@@ -365,7 +373,12 @@ int run_vessel(int argc, char** argv) {
       vessel::CommandCounts commands;
       {
         std::lock_guard<std::mutex> lock(shared.mutex);
-        x = shared.twin->state_at(t_s);
+        // Commit the plant only up to a lag behind the tick: a command that arrives up to the
+        // lag late (a busy host; at time scale 10 one control period is 1 ms of wall time)
+        // still acts from its source time, as in the simulator. The state published for the
+        // tick is the plant carried on to it with what is known now.
+        shared.twin->advance_to(std::max(shared.twin->time_s(), t_s - commit_lag_s));
+        x = shared.twin->predict_state_at(t_s);
         thrust = shared.twin->thrust_at(t_ns);
         commands = shared.twin->counts();
       }

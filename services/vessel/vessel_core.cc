@@ -188,6 +188,24 @@ model::VesselState VesselTwin::state_at(double t_s) {
   return model::step_rk4(model_, state_, tau_b, bias_signal_b_.at(tp), current_, tp, rest_s);
 }
 
+model::VesselState VesselTwin::predict_state_at(double t_s) const {
+  model::ForceBias bias = bias_;
+  model::VesselState x = state_;
+  std::int64_t steps = steps_;
+  const auto target = static_cast<std::int64_t>(std::floor(t_s / dt_p_s_ + 1e-9));
+  while (steps < target) {
+    const double tp = static_cast<double>(steps) * dt_p_s_;
+    const Eigen::Vector3d tau_b = thrust_at(std::llround(tp * 1e9)).tau_b;
+    x = model::step_rk4(model_, x, tau_b, bias.sample(tp), current_, tp, dt_p_s_);
+    ++steps;
+  }
+  const double tp = static_cast<double>(steps) * dt_p_s_;
+  const double rest_s = t_s - tp;
+  if (rest_s <= 1e-9 * dt_p_s_) return x;
+  const Eigen::Vector3d tau_b = thrust_at(std::llround(tp * 1e9)).tau_b;
+  return model::step_rk4(model_, x, tau_b, bias_signal_b_.at(tp), current_, tp, rest_s);
+}
+
 ais::OwnShipFix own_ship_fix(const model::VesselState& x, const ais::LocalNedFrame& frame,
                              std::uint32_t mmsi, std::uint64_t sequence_number,
                              std::int64_t source_time_ns, bool stale) {

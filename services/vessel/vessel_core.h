@@ -113,6 +113,11 @@ class VesselTwin {
   /// The state at t_s >= time_s(): advance_to(t_s), then a partial step (bias without its
   /// noise, so the random stream stays on the plant grid) if t_s is between steps.
   model::VesselState state_at(double t_s);
+  /// The state at t_s >= time_s() as state_at() would give it, without committing anything:
+  /// whole plant steps with a copy of the bias stream, then the partial step. The process
+  /// commits only up to a lag behind the clock (so a command that arrives a little late still
+  /// acts from its source time) and publishes this for the tick.
+  model::VesselState predict_state_at(double t_s) const;
 
   double time_s() const { return static_cast<double>(steps_) * dt_p_s_; }
   const model::VesselState& state() const { return state_; }

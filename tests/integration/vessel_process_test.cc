@@ -250,7 +250,8 @@ TEST(VesselProcess, HelpListsEveryOption) {
   for (const char* option :
        {"--config", "--set", "--domain", "--profiles", "--time-scale", "--rate-hz", "--duration-s",
         "--epoch-unix-ns", "--mmsi", "--name", "--call-sign", "--origin-lat-deg",
-        "--origin-lon-deg", "--command-timeout-s", "--latency-log", "--log-level", "--help"}) {
+        "--origin-lon-deg", "--command-timeout-s", "--latency-log", "--thrust-ramp-down-s",
+        "--commit-lag-ms", "--log-level", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

@@ -408,6 +408,17 @@ TEST(ModeMachine, CoastsGoesSafeRejoinsAndSettlesOnTheConfiguredThresholds) {
   EXPECT_DOUBLE_EQ(m.rejoin_weight(40.0), 1.0);
 }
 
+TEST(ModeMachine, AFollowerJoiningARunningFleetRejoinsWithItsThrustBlendedIn) {
+  ModeMachine m(ModeConfig{});
+  m.join_running_fleet();
+  const auto change = m.step(120.0, true, 0.05, 2.0);
+  ASSERT_TRUE(change.has_value());
+  EXPECT_EQ(change->to, ais::CoordinationMode::kReentering);
+  EXPECT_NE(change->reason.find("running fleet"), std::string::npos);
+  EXPECT_DOUBLE_EQ(m.rejoin_weight(120.0), 0.0);
+  EXPECT_NEAR(m.rejoin_weight(122.5), 0.5, 1e-12);
+}
+
 TEST(ModeMachine, ReportsLateAgainWhileRejoiningCoastAndABadConfigIsNamed) {
   using M = ais::CoordinationMode;
   ModeMachine m(ModeConfig{});

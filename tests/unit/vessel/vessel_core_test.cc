@@ -279,6 +279,22 @@ TEST(VesselTwin, StaleThrustRampsDownToZeroOverTheRampTime) {
   EXPECT_EQ(abrupt.thrust_at(510'000'000).tau_b, Eigen::Vector3d::Zero());
 }
 
+TEST(VesselTwin, PredictedStateIsTheCommittedOneAndCommitsNothing) {
+  const sim::SimulationSetup setup = disturbed();  // noisy bias: the stream must not move
+  VesselTwin predicted(setup, kMmsi, kEpochNs, 100 * kSecondNs);
+  VesselTwin committed(setup, kMmsi, kEpochNs, 100 * kSecondNs);
+  for (VesselTwin* t : {&predicted, &committed}) {
+    ASSERT_EQ(t->offer(command(1, 0, 1.0, 100 * kSecondNs), 0), CommandVerdict::kAccepted);
+  }
+  predicted.advance_to(0.95);
+  const model::VesselState p = predicted.predict_state_at(1.0125);
+  EXPECT_NEAR(predicted.time_s(), 0.95, 1e-12);  // nothing committed past 0.95 s
+  const model::VesselState c = committed.state_at(1.0125);
+  EXPECT_LT((p.eta_n - c.eta_n).norm() + (p.nu_b - c.nu_b).norm(), 1e-12);
+  // And committing afterwards still gives the same trajectory (the bias stream did not move).
+  EXPECT_LT((predicted.state_at(2.0).eta_n - committed.state_at(2.0).eta_n).norm(), 1e-12);
+}
+
 TEST(VesselTwin, ConstantThrustIntegratesLikeStepRk4) {
   const sim::SimulationSetup setup = disturbed();
   VesselTwin twin(setup, kMmsi, kEpochNs, 100 * kSecondNs);
