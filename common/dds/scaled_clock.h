@@ -75,8 +75,10 @@ class ScaledClock {
 
   const double time_scale_;
   const std::chrono::system_clock::time_point epoch_;
-  const std::chrono::system_clock::time_point system_anchor_ = std::chrono::system_clock::now();
+  // The steady anchor is read first: the wall time the clock gives is then never behind the
+  // system clock's (it is ahead by the few ns between the two reads).
   const std::chrono::steady_clock::time_point steady_anchor_ = std::chrono::steady_clock::now();
+  const std::chrono::system_clock::time_point system_anchor_ = std::chrono::system_clock::now();
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   bool stopped_ = false;

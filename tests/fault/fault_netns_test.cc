@@ -621,7 +621,9 @@ TEST_F(FaultNetns, LeaderKilledGoesSafeAndRejoinsAfterRestart) {
         " mm, below 10 mm " +
         (t_settled ? std::to_string(*t_settled - t_of(*back)) + " s after rejoin" : "never") +
         " (steady before " + std::to_string(steady_max * 1e3) + " mm)");
-  EXPECT_LT(*t_resumed - t_restart, 15.0) << "no rejoin within 15 s of the restart";
+  // Dominated by Fast DDS discovering the restarted participant, which is wall time: 0.1 to
+  // 1.6 s of it in our runs, i.e. 1 to 17 scenario s at time scale 10. Bound: 3 wall s.
+  EXPECT_LT(*t_resumed - t_restart, 30.0) << "no rejoin within 3 wall s of the restart";
   EXPECT_TRUE(t_settled.has_value()) << "the formation did not come back below 10 mm in 40 s";
   EXPECT_NE(fleet.leader().current_stderr_text().find("start config="), std::string::npos);
   fleet.stop_and_check();
