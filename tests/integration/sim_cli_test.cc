@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/integration/process.h"
@@ -188,11 +190,18 @@ TEST(SimCliTest, PlotWritesPngAndSvg) {
 
 TEST(SimCliTest, SigtermStopsCleanlyAndKeepsTheOutputs) {
   const fs::path dir = scratch("sigterm");
-  testing::Process p(
-      {ALONGSIDE_SIM_BIN, "t5.1", "--set", "duration_s=1000000", "--set",
-       "leader.plan[0].sine.duration_s=1000000", "--summary-json", (dir / "summary.json").string()},
-      dir / "proc");
+  testing::Process p({ALONGSIDE_SIM_BIN, "t5.1", "--set", "duration_s=1000000", "--set",
+                      "leader.plan[0].sine.duration_s=1000000", "--summary-json",
+                      (dir / "summary.json").string(), "--csv", (dir / "run.csv").string()},
+                     dir / "proc");
   ASSERT_TRUE(p.wait_for_stderr("run scenario=", 30s)) << p.stderr_text();
+  // Signal once the run is under way (its CSV has rows), not merely started.
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (slurp(dir / "run.csv").find('\n', slurp(dir / "run.csv").find('\n') + 1) ==
+             std::string::npos &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   p.signal(SIGTERM);
   const auto code = p.wait(30s);
   ASSERT_TRUE(code.has_value()) << "no exit within 30 s of SIGTERM";
