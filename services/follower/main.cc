@@ -72,6 +72,7 @@
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
 #include "services/follower/follower_core.h"
 
@@ -332,18 +333,11 @@ int run_follower(int argc, char** argv) {
     return kBadInput;
   }
 
-  dds::ParticipantOptions participant_options;
-  participant_options.domain_id = fleet.domain;
-  participant_options.profiles_file = fleet.profiles;
-  participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
-  participant_options.fault_profile = fleet.fault_profile;
-  std::string profiles_file;
-  try {
-    profiles_file = dds::resolve_profiles_file(participant_options);
-  } catch (const dds::DdsError& e) {
-    spdlog::error("dds start failed: {}", e.what());
-    return kBadInput;
-  }
+  const std::optional<service::DdsSetup> dds_start =
+      service::dds_setup(fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
+  if (!dds_start) return kBadInput;
+  const dds::ParticipantOptions& participant_options = dds_start->options;
+  const std::string& profiles_file = dds_start->profiles_file;
 
   const std::int64_t period_ns = std::llround(1e9 / rate_hz);
   const double dt_s = static_cast<double>(period_ns) * 1e-9;

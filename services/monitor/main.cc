@@ -109,6 +109,7 @@
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
 #include "services/monitor/monitor_core.h"
 
@@ -308,18 +309,11 @@ int run_monitor(int argc, char** argv) {
   }
   const double duration_s = fleet.duration_s.value_or(0.0);
 
-  dds::ParticipantOptions participant_options;
-  participant_options.domain_id = fleet.domain;
-  participant_options.profiles_file = fleet.profiles;
-  participant_options.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
-  participant_options.fault_profile = fleet.fault_profile;
-  std::string profiles_file;
-  try {
-    profiles_file = dds::resolve_profiles_file(participant_options);
-  } catch (const dds::DdsError& e) {
-    spdlog::error("dds start failed: {}", e.what());
-    return kBadInput;
-  }
+  const std::optional<service::DdsSetup> dds_start =
+      service::dds_setup(fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
+  if (!dds_start) return kBadInput;
+  const dds::ParticipantOptions& participant_options = dds_start->options;
+  const std::string& profiles_file = dds_start->profiles_file;
 
   const std::int64_t epoch_unix_ns =
       fleet.epoch_unix_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
