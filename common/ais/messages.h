@@ -174,13 +174,20 @@ struct CoordinationStatus {
   std::uint64_t reports_received = 0;
   std::uint64_t reports_rejected = 0;
   std::uint64_t reports_lost = 0;
+  /// The report reader's QoS events, counts since start (Fast DDS listener; periods are wall
+  /// time): requested deadline missed, samples lost (on_sample_lost).
+  std::uint64_t reports_deadline_missed = 0;
+  std::uint64_t reports_dds_lost = 0;
+  bool leader_alive = false;  ///< a report writer is alive (liveliness: alive_writers > 0)
   std::uint64_t own_states_received = 0;
   std::uint64_t own_states_rejected = 0;
   std::uint64_t own_states_lost = 0;
+  std::uint64_t own_states_deadline_missed = 0;  ///< requested deadline missed, count
   std::uint64_t setpoints_applied = 0;
   std::uint64_t setpoints_refused = 0;   ///< valid, but the scheme refused it
   std::uint64_t setpoints_rejected = 0;  ///< dropped at the gate (invalid, order, leader)
   std::uint64_t commands_sent = 0;
+  std::uint64_t commands_deadline_missed = 0;  ///< offered deadline missed, count
   bool saturated_x = false;
   bool saturated_y = false;
   bool saturated_z = false;

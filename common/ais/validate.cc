@@ -369,6 +369,10 @@ Validation validate(const CoordinationStatus& s) {
                             1.0, "[0, 1]")) {
     return *e;
   }
+  // The counts (reports_*, own_states_*, setpoints_*, commands_*, the QoS event counts
+  // reports_deadline_missed, reports_dds_lost, own_states_deadline_missed,
+  // commands_deadline_missed) are unsigned and every value is valid; so is the boolean
+  // leader_alive.
   return Valid{};
 }
 

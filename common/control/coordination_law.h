@@ -17,6 +17,13 @@ namespace alongside::control {
 
 class MeasurementFrontEnd;
 
+/// Parameters of dynamic synchronization's reference model (4.80, measurement_front_end.h):
+/// lambda > 0, Omega > 0 per axis (rad/s).
+struct DynamicSyncParams {
+  double lambda = 0.77;
+  Eigen::Vector3d omega_rad_s = Eigen::Vector3d::Constant(0.2);
+};
+
 /// Measurements available at one control step.
 struct CoordinationMeasurements {
   /// Time the measurements were taken, s.
@@ -29,6 +36,15 @@ struct CoordinationMeasurements {
   Eigen::Vector3d follower_eta_n = Eigen::Vector3d::Zero();
   /// Follower NED velocity x_dot (m/s, m/s, rad/s); required by state-feedback schemes.
   std::optional<Eigen::Vector3d> follower_eta_dot_n;
+  /// Rates the reports themselves state, read only when the scheme (re)starts its estimator
+  /// from the measurements (CoordinationLaw::restart_from_measurements); an output-feedback
+  /// law never uses them otherwise.
+  struct ReportedRates {
+    /// The leader's x_dot_m = [N m/s, E m/s, rad/s] from its report's SOG, COG and ROT.
+    std::optional<Eigen::Vector3d> leader_eta_dot_n;
+    /// The follower's own measured NED velocity (its own-ship state's R(psi) [u, v, r]).
+    std::optional<Eigen::Vector3d> follower_eta_dot_n;
+  } reported;
 };
 
 /// What a scheme knows after a step, at the step's time (all NED).
@@ -90,8 +106,21 @@ class CoordinationLaw {
   void set_reference(const ReferenceOffset& offset);
   /// The shared input stage: heading unwrapping, reference vehicle, dynamic synchronization.
   virtual MeasurementFrontEnd& front_end() = 0;
+  /// Re-entry (issue 5: SAFE -> REJOINING, or a follower joining a fleet under way): from the
+  /// next step with a leader report, the reference is shaped by dynamic synchronization
+  /// (Sec. 4.5, coordination.md sec. 6) from the follower's actual offset to the station
+  /// (MeasurementFrontEnd::restart_sync_from_actual, with `sync` if the scheme has no dynamic
+  /// synchronization of its own), and the estimator restarts from the measurements
+  /// (restart_estimator), so neither the observer's stale or default state nor the distance
+  /// from the station becomes a thrust step.
+  void restart_from_measurements(const DynamicSyncParams& sync = DynamicSyncParams{});
   virtual std::string_view scheme() const = 0;    ///< "observer_controller" | "virtual_vehicle"
   virtual std::string_view feedback() const = 0;  ///< "state" | "output"
+
+ protected:
+  /// The scheme's part of restart_from_measurements(): its estimator is initialised again at
+  /// the next step with a leader report, from the measured state (each scheme documents how).
+  virtual void restart_estimator() = 0;
 };
 
 }  // namespace alongside::control

@@ -1,5 +1,7 @@
 #include "common/control/dead_reckoning.h"
 
+#include <algorithm>
+
 #include "common/model/angles.h"
 
 namespace alongside::control {
@@ -31,13 +33,14 @@ Eigen::Vector3d leader_pose_at(const PoseSample& newest, const std::optional<Pos
 
 std::optional<Eigen::Vector3d> extrapolated_leader_pose(const PoseSample& newest,
                                                         const std::optional<PoseSample>& previous,
-                                                        std::int64_t now_ns) {
+                                                        std::int64_t now_ns, double horizon_s) {
   const bool have_two = previous && previous->source_time_ns < newest.source_time_ns;
   if (!have_two && !newest.ground_velocity_n) return std::nullopt;  // nothing to reckon with
-  const double horizon_ns =
+  const double by_intervals_ns =
       have_two ? kExtrapolateIntervals *
                      static_cast<double>(newest.source_time_ns - previous->source_time_ns)
-               : kPredictAfterS * 1e9;
+               : 0.0;
+  const double horizon_ns = std::max(horizon_s * 1e9, by_intervals_ns);
   if (static_cast<double>(now_ns - newest.source_time_ns) > horizon_ns) return std::nullopt;
   return leader_pose_at(newest, previous, now_ns);
 }

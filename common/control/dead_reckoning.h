@@ -28,11 +28,17 @@ struct PoseSample {
   std::optional<Eigen::Vector3d> eta_dot_n;
 };
 
-/// Dead reckoning of the leader reaches at most this many report intervals (the span of the
-/// two newest reports) past the newest report; beyond it the scheme predicts on its own.
+/// Dead reckoning of the leader reaches at least this many report intervals (the span of the
+/// two newest reports) past the newest report.
 inline constexpr double kExtrapolateIntervals = 2.0;
-/// With a single report (no interval known yet), at most this long past it, s. Equal to the
-/// follower's "coordinating" age limit (follower::kPredictAfterS).
+/// ... and at least this long past it, s: the default dead-reckoning horizon, equal to the
+/// follower's default staleness limit (follower::kSafeAfterS), so that the leader is dead
+/// reckoned on its newest report through the whole of a gap the follower coasts through.
+/// (A horizon of two report intervals, with the scheme predicting on its own beyond it, lost
+/// t3.3 by decimetres and made t5.1 diverge in 1 s bursts of loss: docs/degradation.md.)
+inline constexpr double kDeadReckonHorizonS = 10.0;
+/// The first report alone (no interval known yet) is dead reckoned only if it carries a ground
+/// velocity. Kept for the follower's "coordinating" age limit (follower::kPredictAfterS).
 inline constexpr double kPredictAfterS = 1.0;
 
 /// The leader's pose at time_ns from its newest report:
@@ -48,13 +54,16 @@ Eigen::Vector3d leader_pose_at(const PoseSample& newest, const std::optional<Pos
                                std::int64_t time_ns);
 
 /// The leader pose a control step at now_ns uses when dead reckoning between reports: the
-/// leader_pose_at() value while now - t_n <= kExtrapolateIntervals (t_n - t_p) with two reports,
-/// or now - t_n <= kPredictAfterS with the first report if it carried a ground velocity;
-/// nothing (the scheme predicts, or uses the fresh report as it is) when past that horizon or
-/// when a single report lacks a ground velocity.
+/// leader_pose_at() value while now - t_n <= max(horizon_s, kExtrapolateIntervals (t_n - t_p))
+/// with two reports, or now - t_n <= horizon_s with the first report if it carried a ground
+/// velocity; nothing (the scheme predicts on its own, or uses the fresh report as it is) past
+/// that horizon or when a single report lacks a ground velocity.
+/// @param horizon_s how long past the newest report to dead reckon, s, > 0 (the follower's
+///        staleness limit).
 std::optional<Eigen::Vector3d> extrapolated_leader_pose(const PoseSample& newest,
                                                         const std::optional<PoseSample>& previous,
-                                                        std::int64_t now_ns);
+                                                        std::int64_t now_ns,
+                                                        double horizon_s = kDeadReckonHorizonS);
 
 /// The own pose at time_ns from the newest fix: x(t) = x(t_n) + x_dot (t - t_n) with the fix's
 /// measured eta_dot_n when it has one, else with the finite difference of the two newest fixes

@@ -58,16 +58,51 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     out.x_n.z() = follower_heading_.unwrap(out.x_n.z());
   }
   out.x_dot_n = m.follower_eta_dot_n;
+  if (m.leader_eta_n && m.reported.leader_eta_dot_n) {
+    const Eigen::Vector3d& v_m = *m.reported.leader_eta_dot_n;
+    require_finite(v_m, "reported.leader_eta_dot_n", m.t_s);
+    // d/dt [R(psi) d_b] = psi_dot R(psi) S d_b, S d_b = [-d_y, d_x] (Sec. 2.2.5).
+    const Eigen::Vector3d d_b = offset_.offset_b();
+    const double psi = out.x_r_n->z() - offset_.heading_offset_rad;
+    const double c = std::cos(psi), s = std::sin(psi);
+    const Eigen::Vector2d sd(-d_b.y(), d_b.x());
+    Eigen::Vector3d x_dot_r = v_m;
+    x_dot_r.x() += v_m.z() * (c * sd.x() - s * sd.y());
+    x_dot_r.y() += v_m.z() * (s * sd.x() + c * sd.y());
+    out.x_dot_r_n = x_dot_r;
+  }
+  if (m.reported.follower_eta_dot_n) {
+    require_finite(*m.reported.follower_eta_dot_n, "reported.follower_eta_dot_n", m.t_s);
+  }
 
   if (sync_) {
     if (!sync_started_ && out.x_r_n) {
       eps_ = out.x_n - *out.x_r_n;  // start at the follower's actual offset
+      eps_dot_.setZero();
+      eps_ddot_.setZero();
       sync_started_ = true;
     }
     if (out.x_r_n) *out.x_r_n += eps_;
+    if (out.x_dot_r_n) *out.x_dot_r_n += eps_dot_;
     if (sync_started_) advance_sync(dt_s);
+    if (temporary_sync_ && sync_started_ && eps_.norm() < 1e-4 && eps_dot_.norm() < 1e-5) {
+      sync_.reset();  // the re-entry glide is over: the configured (unshaped) reference again
+      temporary_sync_ = false;
+      sync_started_ = false;
+      eps_.setZero();
+      eps_dot_.setZero();
+      eps_ddot_.setZero();
+    }
   }
   return out;
+}
+
+void MeasurementFrontEnd::restart_sync_from_actual(const DynamicSyncParams& params) {
+  if (!sync_) {
+    enable_dynamic_sync(params);
+    temporary_sync_ = true;
+  }
+  sync_started_ = false;  // eps restarts at the actual offset at the next leader report
 }
 
 void MeasurementFrontEnd::set_reference(const ReferenceOffset& offset) {
@@ -127,6 +162,11 @@ void MeasurementFrontEnd::advance_sync(double dt_s) {
 
 void CoordinationLaw::set_reference(const ReferenceOffset& offset) {
   front_end().set_reference(offset);
+}
+
+void CoordinationLaw::restart_from_measurements(const DynamicSyncParams& sync) {
+  front_end().restart_sync_from_actual(sync);
+  restart_estimator();
 }
 
 }  // namespace alongside::control

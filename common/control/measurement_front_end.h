@@ -24,12 +24,6 @@
 
 namespace alongside::control {
 
-/// Parameters of the reference model (4.80): lambda > 0, Omega > 0 per axis (rad/s).
-struct DynamicSyncParams {
-  double lambda = 0.77;
-  Eigen::Vector3d omega_rad_s = Eigen::Vector3d::Constant(0.2);
-};
-
 class MeasurementFrontEnd {
  public:
   explicit MeasurementFrontEnd(const ReferenceOffset& offset) : offset_(offset) {}
@@ -38,6 +32,9 @@ class MeasurementFrontEnd {
     Eigen::Vector3d x_n;                     ///< follower pose, heading continuous
     std::optional<Eigen::Vector3d> x_dot_n;  ///< follower NED velocity
     std::optional<Eigen::Vector3d> x_r_n;    ///< reference pose if a leader report came
+    /// Reference velocity x_dot_r = x_dot_m + psi_dot_m R(psi_m) S d_r (+ d(eps)/dt), when a
+    /// leader report came with m.reported.leader_eta_dot_n (its SOG, COG and ROT).
+    std::optional<Eigen::Vector3d> x_dot_r_n;
   };
 
   /// @throws std::invalid_argument naming the field for a non-finite value, dt_s <= 0, or a
@@ -56,6 +53,14 @@ class MeasurementFrontEnd {
   bool dynamic_sync_enabled() const { return sync_.has_value(); }
   /// The shaping offset eps (NED), zero without dynamic synchronization.
   const Eigen::Vector3d& sync_offset_n() const { return eps_; }
+  /// Re-entry: from the next step with a leader report, eps starts again at the follower's
+  /// actual offset x - x_r (its rates at zero) and glides to zero by (4.80). Without dynamic
+  /// synchronization enabled, `params` are used for this glide only: once |eps| < 0.1 mm and
+  /// |d(eps)/dt| < 0.01 mm/s the shaping is switched off again (a step of under 0.1 mm).
+  /// @throws std::invalid_argument unless lambda > 0 and every Omega > 0.
+  void restart_sync_from_actual(const DynamicSyncParams& params);
+  /// Whether a re-entry glide (restart_sync_from_actual) is under way.
+  bool reentry_glide_active() const { return sync_started_ && temporary_sync_; }
 
   /// Smallest distance d that set_reference accepts, m (default 0).
   /// @throws std::invalid_argument if the current offset is already closer.
@@ -69,6 +74,7 @@ class MeasurementFrontEnd {
   double min_separation_m_ = 0.0;
   std::optional<DynamicSyncParams> sync_;
   bool sync_started_ = false;
+  bool temporary_sync_ = false;  ///< sync_ enabled by restart_sync_from_actual only
   Eigen::Vector3d eps_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_dot_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_ddot_ = Eigen::Vector3d::Zero();

@@ -59,6 +59,12 @@ Vec3 ObserverControllerBase::initial_pose_guess(const Vec3& x_n) const {
   return guess;
 }
 
+Vec3 ObserverControllerBase::measured_velocity(const CoordinationMeasurements& m) const {
+  if (m.follower_eta_dot_n) return *m.follower_eta_dot_n;
+  if (m.reported.follower_eta_dot_n) return *m.reported.follower_eta_dot_n;
+  return initial_.velocity_n;
+}
+
 void ObserverControllerBase::set_thrust(CoordinationCommand& cmd, const Vec3& x_n,
                                         const Vec3& mean_tau_b, const Vec3& first_tau_b) const {
   cmd.tau_b = discretization_ == Discretization::kRk4Averaged ? mean_tau_b : first_tau_b;
@@ -127,8 +133,16 @@ CoordinationCommand ObserverControllerStateFeedback::step(const CoordinationMeas
   CoordinationCommand cmd;
   if (!initialised_) {
     if (!in.x_r_n) return cmd;  // nothing to coordinate to yet: zero thrust
-    state_.e_hat_n = initial_pose_guess(in.x_n) - *in.x_r_n;
-    state_.s_hat_n = initial_.velocity_n;
+    if (from_measurements_) {
+      const Vec3 x_dot = measured_velocity(m);
+      const Vec3 e0 = in.x_n - *in.x_r_n;
+      state_.e_hat_n = e0;
+      state_.s_hat_n = (x_dot - in.x_dot_r_n.value_or(x_dot)) + g_.lambda * e0;
+      from_measurements_ = false;
+    } else {
+      state_.e_hat_n = initial_pose_guess(in.x_n) - *in.x_r_n;
+      state_.s_hat_n = initial_.velocity_n;
+    }
     initialised_ = true;
   }
   const Vec3 e = in.x_r_n ? Vec3(in.x_n - *in.x_r_n) : state_.e_hat_n;
@@ -222,10 +236,19 @@ CoordinationCommand ObserverControllerOutputFeedback::step(const CoordinationMea
   CoordinationCommand cmd;
   if (!initialised_) {
     if (!in.x_r_n) return cmd;
-    state_.x_hat_n = initial_pose_guess(in.x_n);
-    state_.e_hat_n = state_.x_hat_n - *in.x_r_n;
-    state_.e_dot_hat_n.setZero();
-    state_.x_dot_hat_n = initial_.velocity_n;
+    if (from_measurements_) {
+      const Vec3 x_dot = measured_velocity(m);
+      state_.x_hat_n = in.x_n;
+      state_.e_hat_n = in.x_n - *in.x_r_n;
+      state_.e_dot_hat_n = x_dot - in.x_dot_r_n.value_or(x_dot);
+      state_.x_dot_hat_n = x_dot;
+      from_measurements_ = false;
+    } else {
+      state_.x_hat_n = initial_pose_guess(in.x_n);
+      state_.e_hat_n = state_.x_hat_n - *in.x_r_n;
+      state_.e_dot_hat_n.setZero();
+      state_.x_dot_hat_n = initial_.velocity_n;
+    }
     initialised_ = true;
   }
   const Vec3 e = in.x_r_n ? Vec3(in.x_n - *in.x_r_n) : state_.e_hat_n;

@@ -65,6 +65,17 @@ struct EstimatorInitialState {
   Eigen::Vector3d velocity_n = Eigen::Vector3d::Zero();
 };
 
+// Restart from the measurements (CoordinationLaw::restart_from_measurements; issue 5 re-entry),
+// at the next step with a leader report, e = x - x_r (the shaped reference, so e = 0 when the
+// re-entry glide starts at the actual offset) and x_dot the measured follower velocity
+// (m.follower_eta_dot_n, else m.reported.follower_eta_dot_n, else velocity_n), x_dot_r the
+// reported reference velocity (MeasurementFrontEnd::Processed::x_dot_r_n, else x_dot):
+//   output feedback (3.34, 3.36):  x_hat = x, x_dot_hat = x_dot, e_hat = e,
+//                                  e_dot_hat = x_dot - x_dot_r
+//   state feedback (3.10):         e_hat = e, s_hat = (x_dot - x_dot_r) + Lambda e
+// (s = e_dot + Lambda e, by (3.10a) with e_tilde = 0), so the observer's leader velocity
+// estimate x_dot_r_hat starts at what the leader reports and no innovation step follows.
+
 /// @throws std::invalid_argument if a gain is not symmetric positive definite (names it).
 void check_gains(const ObserverControllerGains& gains, bool need_lambda);
 
@@ -76,6 +87,12 @@ class ObserverControllerBase : public CoordinationLaw {
   std::string_view scheme() const override { return "observer_controller"; }
 
  protected:
+  void restart_estimator() override {
+    initialised_ = false;
+    from_measurements_ = true;
+  }
+  /// x_dot for a restart from the measurements (see above).
+  Eigen::Vector3d measured_velocity(const CoordinationMeasurements& m) const;
   /// @throws std::invalid_argument for a null model or gains that are not SPD.
   ObserverControllerBase(std::shared_ptr<const model::EulerLagrangeModel<3>> control_model,
                          const ObserverControllerGains& gains, const ReferenceOffset& offset,
@@ -96,6 +113,7 @@ class ObserverControllerBase : public CoordinationLaw {
   EstimatorInitialState initial_;
   Discretization discretization_;
   bool initialised_ = false;
+  bool from_measurements_ = false;  ///< the next initialisation is a restart (see above)
 };
 
 class ObserverControllerStateFeedback final : public ObserverControllerBase {

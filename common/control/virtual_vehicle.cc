@@ -27,6 +27,10 @@ CoordinationCommand VirtualVehicle::step(const CoordinationMeasurements& m, doub
     core_.set_x_v(x_v);
     initialised_ = true;
   }
+  if (restart_ && in.x_r_n) {
+    core_.set_x_v(in.x_n);
+    restart_ = false;
+  }
   const VirtualVehicleCore<3>::Output o = core_.step(in.x_r_n, in.x_n, in.x_dot_n, dt_s);
   cmd.tau_b = o.tau_act;
   cmd.tau_n = model_->generalized_from_actuator(in.x_n, cmd.tau_b);

@@ -246,12 +246,19 @@ class VirtualVehicle final : public CoordinationLaw {
     return feedback_ == VirtualVehicleFeedback::kState ? "state" : "output";
   }
 
+ protected:
+  /// Restart from the measurements: at the next step with a leader report the virtual vehicle
+  /// is put at the measured follower pose, x_v = x (= the shaped reference x_r + eps at the
+  /// start of the re-entry glide); its integral and filter states are kept.
+  void restart_estimator() override { restart_ = true; }
+
  private:
   std::shared_ptr<const model::EulerLagrangeModel<3>> model_;
   VirtualVehicleFeedback feedback_;
   MeasurementFrontEnd front_end_;
   VirtualVehicleCore<3> core_;
   bool initialised_ = false;
+  bool restart_ = false;
 };
 
 }  // namespace alongside::control

@@ -11,7 +11,8 @@
 
   DataWriter / DataReader profiles, one pair per topic role (<role>_writer, <role>_reader):
     position_report_*      PositionReport (leader, 10 Hz): BEST_EFFORT, VOLATILE, KEEP_LAST 1,
-                           deadline 200 ms (both ends), liveliness AUTOMATIC lease 1 s
+                           deadline 200 ms (both ends), liveliness AUTOMATIC lease 1 s,
+                           lifespan 1 s (both ends; see "Lifespan" below)
     own_ship_state_*       OwnShipState (vessel, 50 Hz): same as position_report
     thrust_command_*       ThrustCommand (follower -> vessel): RELIABLE, VOLATILE, KEEP_LAST 1,
                            deadline 100 ms (both ends), liveliness AUTOMATIC lease 1 s,
@@ -26,6 +27,24 @@
   requesting one); the DataReader default is BEST_EFFORT and the DataWriter default RELIABLE,
   so every profile here states reliability on both ends; the writer's liveliness lease must
   not exceed the reader's.
+
+  Every period here is wall time, while the fleet may run on a scaled clock (the time-scale flag): at
+  time scale 10 the 200 ms deadline is 2 scenario s (later than the follower's 1 s coast age),
+  at time scale 1 it is 0.2 s, and below 0.5 the 10 Hz reports come further apart than it (the
+  readers count misses between reports that are on time; the follower then ignores a miss
+  until the report is 1.5 intervals overdue in scenario time).
+
+  Lifespan (position_report only): 1 s of wall time, on the writer and the reader. Lifespan is
+  not a requested/offered policy, so it never affects matching. Fast DDS 2.9 applies the
+  reader's own lifespan (DataReaderImpl: a sample whose source timestamp + lifespan is already
+  past on arrival is removed and never handed to the listener; queued ones expire on a timer)
+  as well as the writer's. 1 s: a report that old is useless to the follower at time scale 1
+  (past the follower coast age, it would not even end COASTING) and at higher scales it is older still
+  in scenario time (10 s, the safe age, at scale 10); it equals the liveliness lease. It drops
+  what a stalled process, a long-queued transport or a clock mix-up delivers late. Trap: the
+  reader compares the writer's source timestamp (its host's wall clock) with its own, so hosts
+  must keep their clocks within well under 1 s (NTP); a reader host running more than 1 s ahead
+  of the leader's drops every report (the follower would go COASTING, then SAFE, visibly).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -66,6 +85,7 @@
           <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
           <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
         </liveliness>
+        <lifespan><duration><sec>1</sec><nanosec>0</nanosec></duration></lifespan>
       </qos>
     </data_writer>
 
@@ -82,6 +102,7 @@
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
         </liveliness>
+        <lifespan><duration><sec>1</sec><nanosec>0</nanosec></duration></lifespan>
       </qos>
     </data_reader>
 

@@ -290,14 +290,24 @@ Eigen::Vector3d own_pose_at(const OwnFix& newest, const std::optional<OwnFix>& p
 void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
                      std::int64_t now_unix_ns, const std::optional<LeaderFix>& newest,
                      const std::optional<LeaderFix>& previous, const OwnFix& own,
-                     const std::optional<OwnFix>& previous_own) {
+                     const std::optional<OwnFix>& previous_own, double dead_reckon_horizon_s) {
   if (mode == BetweenSamples::kHold) return;
   m.follower_eta_n = own_pose_at(own, previous_own, now_unix_ns);
   if (!newest) return;
-  if (const std::optional<Eigen::Vector3d> pose =
-          control::extrapolated_leader_pose(sample_of(*newest), sample_of(previous), now_unix_ns)) {
+  if (const std::optional<Eigen::Vector3d> pose = control::extrapolated_leader_pose(
+          sample_of(*newest), sample_of(previous), now_unix_ns, dead_reckon_horizon_s)) {
     m.leader_eta_n = *pose;
   }
+}
+
+void add_reported_rates(control::CoordinationMeasurements& m,
+                        const std::optional<LeaderFix>& newest, const OwnFix& own) {
+  if (newest && newest->ground_velocity_n) {
+    m.reported.leader_eta_dot_n =
+        Eigen::Vector3d(newest->ground_velocity_n->x(), newest->ground_velocity_n->y(),
+                        newest->rate_of_turn_radps.value_or(0.0));
+  }
+  m.reported.follower_eta_dot_n = own.eta_dot_n;
 }
 
 LeaderFrameError leader_frame_error(const Eigen::Vector3d& e_n, double leader_heading_rad) {
@@ -414,11 +424,22 @@ ModeChange ModeMachine::enter(ais::CoordinationMode to, double t_s, std::string 
 
 std::optional<ModeChange> ModeMachine::step(double t_s, bool inputs_complete,
                                             std::optional<double> report_age_s,
-                                            std::optional<double> position_error_m) {
+                                            std::optional<double> position_error_m,
+                                            const LinkEvents& events) {
   using M = ais::CoordinationMode;
   const double age = report_age_s.value_or(0.0);
-  const bool fresh = report_age_s && age <= config_.coast_after_s;
   auto age_text = [&] { return "report_age_s=" + std::to_string(age); };
+  // QoS events (a wall-time deadline missed while the report is overdue in scenario time, or
+  // the writer's liveliness lost): at least COASTING while they last.
+  const bool deadline =
+      events.deadline_missed && (events.report_interval_s <= 0.0 ||
+                                 age > kDeadlineOverdueIntervals * events.report_interval_s);
+  const bool link_event = report_age_s && (events.liveliness_lost || deadline);
+  auto event_text = [&] {
+    return std::string(events.liveliness_lost ? "liveliness_lost " : "deadline_missed ") +
+           age_text();
+  };
+  const bool fresh = report_age_s && age <= config_.coast_after_s && !link_event;
   switch (mode_) {
     case M::kUnspecified:
     case M::kWaiting:
@@ -430,6 +451,7 @@ std::optional<ModeChange> ModeMachine::step(double t_s, bool inputs_complete,
     case M::kCoordinating:
       if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
       if (age > config_.coast_after_s) return enter(M::kPredicting, t_s, age_text());
+      if (link_event) return enter(M::kPredicting, t_s, event_text());
       return std::nullopt;
     case M::kPredicting:  // COASTING
       if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
@@ -441,6 +463,7 @@ std::optional<ModeChange> ModeMachine::step(double t_s, bool inputs_complete,
     case M::kReentering:  // REJOINING
       if (age > config_.safe_after_s) return enter(M::kSafe, t_s, age_text());
       if (age > config_.coast_after_s) return enter(M::kPredicting, t_s, age_text());
+      if (link_event) return enter(M::kPredicting, t_s, event_text());
       if (position_error_m && *position_error_m < config_.rejoin_error_m) {
         if (!settled_since_s_) settled_since_s_ = t_s;
         if (t_s - *settled_since_s_ >= config_.rejoin_hold_s &&

@@ -192,9 +192,9 @@ enum class BetweenSamples : std::uint8_t {
   /// scheme predicts (zero innovation) at the others; the own fix is held.
   kHold,
   /// Dead reckoning on the sample times (the default): the leader pose and the own fix are
-  /// brought to the step's time by leader_pose_at() / own_pose_at(), the leader's for at most
-  /// kExtrapolateIntervals report intervals past its newest report (then kHold's prediction),
-  /// from the first report on (it carries SOG, COG and ROT).
+  /// brought to the step's time by leader_pose_at() / own_pose_at(), the leader's up to the
+  /// dead-reckoning horizon past its newest report (the staleness limit, safe_after_s; then
+  /// kHold's prediction), from the first report on (it carries SOG, COG and ROT).
   /// The observers were designed for a measurement at every step; 10 Hz AIS reports with zero
   /// innovation at 9 of 10 steps of a 100 Hz loop cut the effective observer gain tenfold,
   /// and with output feedback (t3.3) that is enough to lose the formation by metres.
@@ -205,13 +205,22 @@ std::string_view between_samples_name(BetweenSamples b);  ///< "hold", "extrapol
 
 /// Applies `mode` to a step's measurements at scenario Unix time now_unix_ns: kExtrapolate
 /// replaces the leader pose with leader_pose_at(newest, previous, now) while
-/// now - newest.t <= kExtrapolateIntervals (newest.t - previous.t), or, with the first report
-/// only, kPredictAfterS if it carried SOG and COG (and leaves it as it is otherwise), and the
-/// follower pose with own_pose_at(own, previous_own, now).
+/// now - newest.t <= max(dead_reckon_horizon_s, kExtrapolateIntervals (newest.t - previous.t))
+/// (with the first report only: if it carried SOG and COG; it is left as it is otherwise;
+/// control::extrapolated_leader_pose), and the follower pose with own_pose_at(own,
+/// previous_own, now).
+/// @param dead_reckon_horizon_s s, > 0; the follower passes its ModeConfig::safe_after_s.
 void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
                      std::int64_t now_unix_ns, const std::optional<LeaderFix>& newest,
                      const std::optional<LeaderFix>& previous, const OwnFix& own,
-                     const std::optional<OwnFix>& previous_own);
+                     const std::optional<OwnFix>& previous_own,
+                     double dead_reckon_horizon_s = control::kDeadReckonHorizonS);
+
+/// Fills m.reported (read by a scheme only when it restarts from the measurements): the
+/// leader's x_dot_m = [v_g; ROT] from the newest report's SOG, COG and ROT (when it had both;
+/// a missing ROT as 0), and the own fix's measured NED velocity.
+void add_reported_rates(control::CoordinationMeasurements& m,
+                        const std::optional<LeaderFix>& newest, const OwnFix& own);
 
 /// The own pose at time_ns: from the fix's measured NED velocity when it has one, else
 /// linearly from the two newest fixes (heading unwrapped), else the fix. Never backwards in
@@ -312,7 +321,30 @@ struct ModeChange {
   std::string reason;
 };
 
-/// The follower's declared modes, stepped once per control step.
+/// The QoS events of the leader's report link, as the DDS shell saw them (its reader's
+/// listener counts; the machine itself knows no DDS). Both are judged against the newest
+/// accepted report, so the next fresh report clears them.
+struct LinkEvents {
+  /// The report reader's requested deadline (a wall-time period) was missed since the newest
+  /// accepted report came.
+  bool deadline_missed = false;
+  /// The leader's report writer lost its liveliness since the newest accepted report came (it
+  /// had been alive; no writer is alive now).
+  bool liveliness_lost = false;
+  /// The reports' interval, scenario s (1 / the measured report rate); 0: not known yet. A
+  /// deadline miss counts only once the newest report is older than
+  /// kDeadlineOverdueIntervals of these: the deadline is wall time, and at a time scale below
+  /// 1 (reports further apart in wall time than the deadline) it fires between reports that
+  /// are on time.
+  double report_interval_s = 0.0;
+};
+inline constexpr double kDeadlineOverdueIntervals = 1.5;
+
+/// The follower's declared modes, stepped once per control step. Besides the report age,
+/// LinkEvents make the follower at least COASTING at once (COORDINATING or REJOINING ->
+/// COASTING, reason "deadline_missed ..." or "liveliness_lost ...") while they last, without
+/// waiting for coast_after_s; it leaves COASTING (SAFE) for COORDINATING (REJOINING) only on
+/// a fresh report with no event.
 class ModeMachine {
  public:
   explicit ModeMachine(ModeConfig config);
@@ -321,10 +353,12 @@ class ModeMachine {
   /// @param inputs_complete the scheme could step (a leader report and an own state came).
   /// @param report_age_s age of the newest leader report (none before the first).
   /// @param position_error_m measured |x - x_r| (none when not measurable yet).
+  /// @param events the report link's QoS events (ignored before the first report).
   /// @return the change this step made, if any.
   std::optional<ModeChange> step(double t_s, bool inputs_complete,
                                  std::optional<double> report_age_s,
-                                 std::optional<double> position_error_m);
+                                 std::optional<double> position_error_m,
+                                 const LinkEvents& events = {});
 
   /// A follower that starts into a running fleet (a restart) finds its vessel under way and
   /// its estimator cold: it then enters REJOINING instead of COORDINATING when its inputs are

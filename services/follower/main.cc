@@ -32,7 +32,15 @@
 // thrust to zero over --slow-down-s, then no commands, so the vessel's stale alarm and ramp
 // take over; hold; break_away); REJOINING when reports return (station restored, thrust blended
 // from the last command over --rejoin-ramp-s), COORDINATING once |e| < --rejoin-error-m for
-// --rejoin-hold-s. Reports stamped beyond now + --future-tolerance-s, or off the track the
+// --rejoin-hold-s. The report reader's QoS events also feed the modes: a requested deadline
+// missed since the newest report (while that report is overdue by 1.5 report intervals), or
+// the leader's writer not alive any more (liveliness lost since the newest report), make the
+// follower COASTING at once (reason deadline_missed / liveliness_lost), until the next fresh
+// report; the deadline (200 ms) and lease (1 s) are wall time, so at --time-scale 10 the
+// deadline comes after 2 scenario s, later than --coast-after-s, and only at time scales near 1
+// does it come first. CoordinationStatus carries the counts (reports_deadline_missed,
+// reports_dds_lost, leader_alive, own_states_deadline_missed, commands_deadline_missed).
+// Reports stamped beyond now + --future-tolerance-s, or off the track the
 // leader's speed and acceleration bounds allow (--leader-max-speed-mps, --leader-max-accel-mps2,
 // --position-tolerance-m), are dropped and counted.
 //
@@ -151,6 +159,11 @@ struct Inbox {
   std::atomic<std::int64_t> newest_leader_ns{0};
   /// Other follower instances seen publishing CoordinationStatus for the own vessel.
   std::vector<std::uint32_t> other_followers;
+  /// The report reader's listener stats once it exists (the QoS events), and their counts when
+  /// the newest leader report was accepted: an event counted since then happened after it.
+  std::atomic<const dds::LinkStats*> report_stats{nullptr};
+  std::uint64_t deadline_missed_at_report = 0;
+  std::uint64_t liveliness_changes_at_report = 0;
 
   /// The control loop's clock once it exists (the future-stamp check), under `mutex`.
   const dds::ScaledClock* clock = nullptr;
@@ -273,7 +286,8 @@ int run_follower(int argc, char** argv) {
                  "correction)")
       ->capture_default_str();
   app.add_option("--safe-after-s", modes.safe_after_s,
-                 "Report age (scenario s) after which it declares SAFE and applies --safe-policy")
+                 "Report age (scenario s) after which it declares SAFE and applies --safe-policy; "
+                 "also how long the leader is dead-reckoned on its newest report")
       ->capture_default_str();
   app.add_option("--safe-policy", modes.safe_policy,
                  "In SAFE: hold (keep following the predicted leader), slow_down (thrust to zero "
@@ -400,6 +414,10 @@ int run_follower(int argc, char** argv) {
                                                            std::memory_order_release);
                               inbox.fresh_leader = v.value;
                               inbox.link.on_report(v.value->source_time_ns);
+                              if (const dds::LinkStats* st = inbox.report_stats.load()) {
+                                inbox.deadline_missed_at_report = st->deadline_missed.load();
+                                inbox.liveliness_changes_at_report = st->liveliness_changes.load();
+                              }
                               inbox.leader_arrived.notify_one();
                             } else {
                               log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
@@ -459,6 +477,7 @@ int run_follower(int argc, char** argv) {
       spdlog::error("dds start failed: {}", e.what());
       return kBadInput;
     }
+    inbox.report_stats.store(&position_in->stats());
 
     // Default epoch: now, once DDS is up, so step 0 is not already late.
     const std::int64_t epoch_unix_ns =
@@ -505,8 +524,11 @@ int run_follower(int argc, char** argv) {
     const std::int64_t k0 = now0 > 0 ? (now0 + period_ns - 1) / period_ns : 0;
     if (now0 > kJoinLateAfterNs) {
       machine.join_running_fleet();
+      law->restart_from_measurements();
       spdlog::warn(
-          "joined a running fleet t_s={:.3f}: rejoining, thrust blended in over rejoin_ramp_s={}",
+          "joined a running fleet t_s={:.3f}: rejoining from the measured state (estimator "
+          "started on it, station approached by dynamic synchronization), thrust blended in "
+          "over rejoin_ramp_s={}",
           static_cast<double>(now0) * 1e-9, modes.rejoin_ramp_s);
     }
     std::int64_t next_status_ns = k0 * period_ns;
@@ -524,6 +546,7 @@ int run_follower(int argc, char** argv) {
 
       // ---- take what arrived -----------------------------------------------------------------
       follower::Assembly assembly;
+      follower::LinkEvents link_events;
       std::optional<follower::LeaderFix> newest_leader, previous_leader;
       std::optional<follower::OwnFix> own_now;
       std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> setpoints;
@@ -563,11 +586,21 @@ int run_follower(int argc, char** argv) {
           inbox.fresh_leader.reset();
           follower::between_samples(*assembly.measurements, between, now_unix_ns,
                                     inbox.newest_leader, inbox.previous_leader, *inbox.own,
-                                    inbox.previous_own);
+                                    inbox.previous_own, modes.safe_after_s);
+          follower::add_reported_rates(*assembly.measurements, inbox.newest_leader, *inbox.own);
         }
         newest_leader = inbox.newest_leader;
         previous_leader = inbox.previous_leader;
         own_now = inbox.own;
+        // The report link's QoS events since the newest report (ModeMachine: at least
+        // COASTING while they last). Deadline and liveliness lease are wall time.
+        const dds::LinkStats& report_stats = position_in->stats();
+        link_events.deadline_missed =
+            report_stats.deadline_missed.load() > inbox.deadline_missed_at_report;
+        link_events.liveliness_lost =
+            report_stats.alive_writers.load() == 0 &&
+            report_stats.liveliness_changes.load() > inbox.liveliness_changes_at_report;
+        link_events.report_interval_s = report_rate_hz > 0.0 ? 1.0 / report_rate_hz : 0.0;
         setpoints.swap(inbox.pending_setpoints);
       }
       for (const auto& [msg, offset] : setpoints) {
@@ -653,9 +686,10 @@ int run_follower(int argc, char** argv) {
       const std::optional<double> error_m =
           error_now ? std::optional<double>(std::hypot(error_now->along_m, error_now->across_m))
                     : std::nullopt;
-      if (const std::optional<follower::ModeChange> change = machine.step(
-              t_s, assembly.measurements.has_value(),
-              newest_leader ? std::optional<double>(report_age_s) : std::nullopt, error_m)) {
+      if (const std::optional<follower::ModeChange> change =
+              machine.step(t_s, assembly.measurements.has_value(),
+                           newest_leader ? std::optional<double>(report_age_s) : std::nullopt,
+                           error_m, link_events)) {
         const bool to_safe = change->to == ais::CoordinationMode::kSafe;
         const auto log_level = to_safe ? spdlog::level::warn : spdlog::level::info;
         spdlog::log(log_level, "mode from={} to={} t_s={:.3f} reason=\"{}\"{}",
@@ -680,6 +714,9 @@ int run_follower(int argc, char** argv) {
         }
         if (change->to == ais::CoordinationMode::kReentering) {
           rejoin_from_tau = last_sent_tau;
+          // Dynamic-synchronization re-entry: the estimator restarts on the measured state and
+          // the reference glides from the actual offset to the station (Sec. 4.5).
+          law->restart_from_measurements();
           if (station_to_restore) {
             try {
               law->set_reference(*station_to_restore);
@@ -745,6 +782,12 @@ int run_follower(int argc, char** argv) {
           in.saturation_fraction = inbox.link.saturation_fraction();
           status = follower::make_status(in);
         }
+        // The QoS events of the endpoints (Fast DDS listener counts, wall-time periods).
+        status.reports_deadline_missed = position_in->stats().deadline_missed.load();
+        status.reports_dds_lost = position_in->stats().samples_lost.load();
+        status.leader_alive = position_in->stats().alive_writers.load() > 0;
+        status.own_states_deadline_missed = own_in->stats().deadline_missed.load();
+        status.commands_deadline_missed = command_out->stats().deadline_missed.load();
         if (status_out->write(dds::to_dds(status))) {
           ++status_sent;
         } else {
@@ -756,12 +799,16 @@ int run_follower(int argc, char** argv) {
               "status t_s={:.1f} mode={} commands_sent={} write_failed={} readers_matched={} "
               "along_error_m={:.4f} across_error_m={:.4f} heading_error_rad={:.4f} "
               "report_age_s={:.3f} report_rate_hz={:.2f} reports_received={} "
-              "reports_rejected={} reports_lost={} setpoints_applied={} setpoints_refused={}",
+              "reports_rejected={} reports_lost={} reports_deadline_missed={} "
+              "reports_dds_lost={} leader_alive={} own_states_deadline_missed={} "
+              "commands_deadline_missed={} setpoints_applied={} setpoints_refused={}",
               t_s, static_cast<int>(mode), commands_sent, write_failed,
               command_out->stats().matched.load(), status.along_error_m, status.across_error_m,
               status.heading_error_rad, status.report_age_s, status.report_rate_hz,
               status.reports_received, status.reports_rejected, status.reports_lost,
-              setpoints_applied, setpoints_refused);
+              status.reports_deadline_missed, status.reports_dds_lost, status.leader_alive,
+              status.own_states_deadline_missed, status.commands_deadline_missed, setpoints_applied,
+              setpoints_refused);
         }
       }
     }

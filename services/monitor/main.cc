@@ -15,7 +15,7 @@
 //                     [--origin-lat-deg D] [--origin-lon-deg D] [--log-level L]
 //                     [--leader-mmsi N] [--vessel-mmsi N] [--status-out PATH|-]
 //                     [--status-period-s S] [--steady-from-s S] [--display auto|on|off]
-//                     [--stale-after-s S]
+//                     [--stale-after-s S] [--min-separation-m M]
 //
 // A thin shell (style.md): every sample goes through monitor::MonitorCore
 // (services/monitor/monitor_core.h: validate, expected MMSIs, sequence gaps, bursts, the
@@ -38,7 +38,9 @@
 //                    {received, accepted, rejected (invalid: dropped), unexpected_mmsi
 //                    (dropped), lost (sequence gaps, summed over streams), rate_hz (accepted per
 //                    scenario s over the last status period), age_s (t - newest accepted source
-//                    time, or null)}
+//                    time, or null), dds_lost (Fast DDS on_sample_lost count of the monitor's
+//                    reader), deadline_missed (its requested deadline misses; wall-time
+//                    periods), alive_writers (matched writers alive now)}
 //   rejected_total   sum of rejected + unexpected_mmsi over the topics
 //   leader           null | {mmsi, name (StaticVoyageData, or null), north_m, east_m,
 //                    heading_rad, sog_mps (each null if n/a), at_t_s (report source time)}
@@ -50,16 +52,20 @@
 //                    output, unspecified), along_error_m, across_error_m, heading_error_rad,
 //                    reference {distance_m, bearing_rad, heading_offset_rad}, report_age_s,
 //                    report_rate_hz, reports_received, reports_rejected, reports_lost,
+//                    reports_deadline_missed, reports_dds_lost, leader_alive,
 //                    own_states_received, own_states_rejected, own_states_lost,
-//                    setpoints_applied, setpoints_refused, setpoints_rejected, commands_sent,
+//                    own_states_deadline_missed, setpoints_applied, setpoints_refused,
+//                    setpoints_rejected, commands_sent, commands_deadline_missed,
 //                    saturation_fraction, age_s (t - its source time)}
 //   formation        null | the monitor's own measurement at the newest own-ship state:
 //                    {along_m, across_m (leader body frame, forward / starboard +),
-//                    heading_rad, position_error_m, at_t_s (the state's source time)}
+//                    heading_rad, position_error_m, separation_m (centre-to-centre distance
+//                    to the leader), at_t_s (the state's source time)}
 //   formation_stats  {since_t_s (--steady-from-s), samples (states since since_t_s),
 //                    skipped (states with no leader pose for their time, any time),
 //                    rms_position_error_m, max_position_error_m, max_abs_heading_error_rad
-//                    (null with no samples)}
+//                    (null with no samples), min_separation_m, min_separation_at_t_s (over
+//                    every measured state of the run; null before the first)}
 //   reference        {distance_m, bearing_rad, heading_offset_rad}: the station the formation
 //                    is measured against (newest CoordinationStatus's, else the scenario's)
 //   commands         {received, accepted, followers (follower_ids of ThrustCommands in the
@@ -70,7 +76,8 @@
 //                    vessel within 5 s), unexpected_mmsi (heard within 5 s), invalid_samples
 //                    (in the last status period), report_gap (leader report age >
 //                    --stale-after-s, or none yet that long after start), commands_stale
-//                    (vessel not under command), follower_safe (follower mode safe)
+//                    (vessel not under command), follower_safe (follower mode safe),
+//                    separation_low (newest separation < --min-separation-m)
 // See docs/monitor.md for an example.
 //
 // Logs (spdlog, stderr): start line, each invalid burst (topic, MMSI, sequence number, field and
@@ -86,6 +93,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -175,6 +183,18 @@ class Shared {
     return core_.snapshot(clock_.now_unix_ns());
   }
 
+  /// Copies the readers' listener counts (in topic order; null: not there) into the core.
+  void set_link_stats(const std::array<const dds::LinkStats*, monitor::kTopicCount>& stats) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (std::size_t i = 0; i < stats.size(); ++i) {
+      if (!stats[i]) continue;
+      core_.set_link_stats(
+          static_cast<monitor::Topic>(i),
+          monitor::LinkCounts{stats[i]->samples_lost.load(), stats[i]->deadline_missed.load(),
+                              stats[i]->alive_writers.load()});
+    }
+  }
+
  private:
   std::mutex mutex_;
   monitor::MonitorCore core_;
@@ -234,6 +254,7 @@ int run_monitor(int argc, char** argv) {
   double steady_from_s = 0.0;
   std::string display = "auto";
   double stale_after_s = 1.0;
+  std::optional<double> min_separation_opt;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -275,6 +296,11 @@ int run_monitor(int argc, char** argv) {
                  "Leader report age, scenario s, that raises the report_gap alarm")
       ->check(positive_up_to(3600.0, "S"))
       ->capture_default_str();
+  app.add_option("--min-separation-m", min_separation_opt,
+                 "Centre-to-centre distance vessel - leader, m, under which the separation_low "
+                 "alarm is raised (default: the scenario's reference.min_separation_m; 0: no "
+                 "alarm)")
+      ->check(CLI::Range(0.0, 1e4));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -334,6 +360,7 @@ int run_monitor(int argc, char** argv) {
   config.steady_from_s = steady_from_s;
   config.stale_after_s = stale_after_s;
   config.period_s = status_period_s;
+  config.min_separation_m = min_separation_opt.value_or(loaded->min_separation_m);
   std::optional<Shared> shared;
   try {
     shared.emplace(config, clock);
@@ -347,14 +374,15 @@ int run_monitor(int argc, char** argv) {
       "epoch_unix_ns={} duration_s={} leader_mmsi={} vessel_mmsi={} origin_lat_deg={} "
       "origin_lon_deg={} reference_distance_m={} reference_bearing_rad={} "
       "reference_heading_offset_rad={} status_out={} status_period_s={} steady_from_s={} "
-      "display={} stale_after_s={} log_level={}",
+      "display={} stale_after_s={} min_separation_m={} log_level={}",
       scenario_arg, loaded->scenario_id, joined(overrides), fleet.domain, profiles_file,
       fleet.time_scale, epoch_unix_ns,
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", leader_mmsi, vessel_mmsi,
       fleet.origin_lat_deg, fleet.origin_lon_deg, loaded->reference.distance_m,
       loaded->reference.bearing_rad, loaded->reference.heading_offset_rad,
       status_out_path.empty() ? "none" : status_out_path, status_period_s, steady_from_s,
-      show ? (tty ? "on_tty" : "on_plain") : "off", stale_after_s, fleet.log_level);
+      show ? (tty ? "on_tty" : "on_plain") : "off", stale_after_s, config.min_separation_m,
+      fleet.log_level);
 
   service::install_signal_handlers();
 
@@ -403,6 +431,9 @@ int run_monitor(int argc, char** argv) {
     }
     // Wakes the clock's sleeps once a signal came (the handler only counts).
     std::jthread watcher = service::stop_clock_on_signal(clock);
+    const std::array<const dds::LinkStats*, monitor::kTopicCount> link_stats = {
+        &position_in->stats(), &static_in->stats(), &own_in->stats(),
+        &command_in->stats(),  &status_in->stats(), &setpoint_in->stats()};
 
     // Status lines on the epoch's grid: t_k = k * period.
     const std::int64_t now0 = clock.now_ns();
@@ -416,6 +447,7 @@ int run_monitor(int argc, char** argv) {
       }
       const std::int64_t now_ns = clock.now_ns();
       if (now_ns >= end_ns) break;
+      shared->set_link_stats(link_stats);
       const monitor::Snapshot s = shared->snapshot();
       emit(alarm_log.update(s.alarms));
       if (now_ns >= next_status_ns) {
@@ -428,6 +460,7 @@ int run_monitor(int argc, char** argv) {
         next_display_ns = now_ns + display_period_ns;
       }
     }
+    shared->set_link_stats(link_stats);  // the final line's counts, while the readers exist
   }
   // The readers are gone: the counts are final.
   const monitor::Snapshot last = shared->snapshot();

@@ -92,6 +92,8 @@ std::string_view alarm_name(AlarmKind kind) {
       return "commands_stale";
     case AlarmKind::kFollowerSafe:
       return "follower_safe";
+    case AlarmKind::kSeparationLow:
+      return "separation_low";
   }
   return "unknown";
 }
@@ -154,6 +156,7 @@ void check(const MonitorConfig& c) {
   check_finite_at_least("stale_after_s", c.stale_after_s, 0.0, true);
   check_finite_at_least("period_s", c.period_s, 0.0, true);
   check_finite_at_least("steady_from_s", c.steady_from_s, 0.0, false);
+  check_finite_at_least("min_separation_m", c.min_separation_m, 0.0, false);
   check_closed("reference.distance_m", c.reference.distance_m, 0.0, 1e4, "[0, 10000] m");
   check_closed("reference.bearing_rad", c.reference.bearing_rad, -kPi, kPi, "[-pi, pi] rad");
   check_closed("reference.heading_offset_rad", c.reference.heading_offset_rad, -kPi, kPi,
@@ -305,8 +308,10 @@ bool MonitorCore::measure(std::int64_t state_time_ns, const Eigen::Vector3d& eta
   if (!x_m) return false;
   FormationSample f;
   f.error = formation_error(eta_n, *x_m, reference_);
+  f.separation_m = std::hypot(eta_n.x() - x_m->x(), eta_n.y() - x_m->y());
   f.at_t_s = seconds(state_time_ns - config_.epoch_unix_ns);
   if (!formation_ || f.at_t_s >= formation_->at_t_s) formation_ = f;
+  if (!min_separation_ || f.separation_m < min_separation_->separation_m) min_separation_ = f;
   if (state_time_ns >= config_.epoch_unix_ns + nanoseconds(config_.steady_from_s)) {
     ++stat_samples_;
     stat_sum_sq_m2_ += f.error.position_error_m * f.error.position_error_m;
@@ -539,6 +544,9 @@ Snapshot MonitorCore::snapshot(std::int64_t now_ns) const {
     out.rate_hz =
         static_cast<double>(count_after(t.accepted_at_ns, window_start_ns)) / config_.period_s;
     if (t.newest_source_ns) out.age_s = seconds(now_ns - *t.newest_source_ns);
+    out.dds_lost = link_[i].dds_lost;
+    out.deadline_missed = link_[i].deadline_missed;
+    out.alive_writers = link_[i].alive_writers;
     s.rejected_total += t.counts.rejected + t.counts.unexpected_mmsi;
     if (const std::size_t n = count_after(t.invalid_at_ns, window_start_ns); n > 0) {
       invalid_detail += (invalid_detail.empty() ? "" : " ") +
@@ -560,6 +568,10 @@ Snapshot MonitorCore::snapshot(std::int64_t now_ns) const {
         std::sqrt(stat_sum_sq_m2_ / static_cast<double>(stat_samples_));
     s.formation_stats.max_position_error_m = stat_max_m_;
     s.formation_stats.max_abs_heading_error_rad = stat_max_heading_rad_;
+  }
+  if (min_separation_) {
+    s.formation_stats.min_separation_m = min_separation_->separation_m;
+    s.formation_stats.min_separation_at_t_s = min_separation_->at_t_s;
   }
   const TopicStatus& commands = s.topics[static_cast<std::size_t>(Topic::kThrustCommand)];
   s.commands.received = commands.received;
@@ -602,6 +614,13 @@ Snapshot MonitorCore::snapshot(std::int64_t now_ns) const {
     std::snprintf(text, sizeof text, "follower_id=%u report_age_s=%.3f",
                   follower_->status.follower_id, follower_->status.report_age_s);
     s.alarms.push_back({AlarmKind::kFollowerSafe, text});
+  }
+  if (config_.min_separation_m > 0.0 && formation_ &&
+      formation_->separation_m < config_.min_separation_m) {
+    char text[128];
+    std::snprintf(text, sizeof text, "separation_m=%.3f < %.3f at_t_s=%.3f",
+                  formation_->separation_m, config_.min_separation_m, formation_->at_t_s);
+    s.alarms.push_back({AlarmKind::kSeparationLow, text});
   }
   return s;
 }
@@ -663,11 +682,16 @@ std::string to_json_line(const Snapshot& s, LineType type) {
   json topics = json::object();
   for (std::size_t i = 0; i < kTopicCount; ++i) {
     const TopicStatus& t = s.topics[i];
-    topics[std::string(topic_key(static_cast<Topic>(i)))] = {
-        {"received", t.received},   {"accepted", t.accepted},
-        {"rejected", t.rejected},   {"unexpected_mmsi", t.unexpected_mmsi},
-        {"lost", t.lost},           {"rate_hz", t.rate_hz},
-        {"age_s", or_null(t.age_s)}};
+    topics[std::string(topic_key(static_cast<Topic>(i)))] = {{"received", t.received},
+                                                             {"accepted", t.accepted},
+                                                             {"rejected", t.rejected},
+                                                             {"unexpected_mmsi", t.unexpected_mmsi},
+                                                             {"lost", t.lost},
+                                                             {"rate_hz", t.rate_hz},
+                                                             {"age_s", or_null(t.age_s)},
+                                                             {"dds_lost", t.dds_lost},
+                                                             {"deadline_missed", t.deadline_missed},
+                                                             {"alive_writers", t.alive_writers}};
   }
   j["topics"] = std::move(topics);
   j["rejected_total"] = s.rejected_total;
@@ -689,13 +713,18 @@ std::string to_json_line(const Snapshot& s, LineType type) {
                      {"reports_received", f.reports_received},
                      {"reports_rejected", f.reports_rejected},
                      {"reports_lost", f.reports_lost},
+                     {"reports_deadline_missed", f.reports_deadline_missed},
+                     {"reports_dds_lost", f.reports_dds_lost},
+                     {"leader_alive", f.leader_alive},
                      {"own_states_received", f.own_states_received},
                      {"own_states_rejected", f.own_states_rejected},
                      {"own_states_lost", f.own_states_lost},
+                     {"own_states_deadline_missed", f.own_states_deadline_missed},
                      {"setpoints_applied", f.setpoints_applied},
                      {"setpoints_refused", f.setpoints_refused},
                      {"setpoints_rejected", f.setpoints_rejected},
                      {"commands_sent", f.commands_sent},
+                     {"commands_deadline_missed", f.commands_deadline_missed},
                      {"saturation_fraction", f.saturation_fraction},
                      {"age_s", s.follower->age_s}};
   } else {
@@ -707,6 +736,7 @@ std::string to_json_line(const Snapshot& s, LineType type) {
                       {"across_m", e.across_m},
                       {"heading_rad", e.heading_rad},
                       {"position_error_m", e.position_error_m},
+                      {"separation_m", s.formation->separation_m},
                       {"at_t_s", s.formation->at_t_s}};
   } else {
     j["formation"] = nullptr;
@@ -717,7 +747,9 @@ std::string to_json_line(const Snapshot& s, LineType type) {
                           {"skipped", st.skipped},
                           {"rms_position_error_m", or_null(st.rms_position_error_m)},
                           {"max_position_error_m", or_null(st.max_position_error_m)},
-                          {"max_abs_heading_error_rad", or_null(st.max_abs_heading_error_rad)}};
+                          {"max_abs_heading_error_rad", or_null(st.max_abs_heading_error_rad)},
+                          {"min_separation_m", or_null(st.min_separation_m)},
+                          {"min_separation_at_t_s", or_null(st.min_separation_at_t_s)}};
   j["reference"] = offset_json(s.reference);
   json last = nullptr;
   if (s.commands.last) {
@@ -776,8 +808,10 @@ std::string render_display(const Snapshot& s, bool ansi) {
       << " mm  across " << fmt("%.1f", f.across_error_m * kMm) << " mm  hdg "
       << fmt("%.3f", f.heading_error_rad * kDeg) << " deg  report age "
       << fmt("%.2f", f.report_age_s) << " s  reports " << f.reports_received << "/"
-      << f.reports_rejected << "/" << f.reports_lost << " (recv/rej/lost)  commands "
-      << f.commands_sent << "  sat " << fmt("%.0f", f.saturation_fraction * 100.0) << " %\n";
+      << f.reports_rejected << "/" << f.reports_lost << " (recv/rej/lost)  deadline missed "
+      << f.reports_deadline_missed << "  leader " << (f.leader_alive ? "alive" : "NOT ALIVE")
+      << "  commands " << f.commands_sent << "  sat " << fmt("%.0f", f.saturation_fraction * 100.0)
+      << " %\n";
   } else {
     o << "follower  not seen\n";
   }
@@ -785,8 +819,9 @@ std::string render_display(const Snapshot& s, bool ansi) {
     const FormationError& e = s.formation->error;
     o << "formation (monitor)  along " << fmt("%.1f", e.along_m * kMm) << " mm  across "
       << fmt("%.1f", e.across_m * kMm) << " mm  hdg " << fmt("%.3f", e.heading_rad * kDeg)
-      << " deg  |e| " << fmt("%.1f", e.position_error_m * kMm) << " mm  at "
-      << fmt("%.2f", s.formation->at_t_s) << " s\n";
+      << " deg  |e| " << fmt("%.1f", e.position_error_m * kMm) << " mm  separation "
+      << fmt("%.3f", s.formation->separation_m) << " m  at " << fmt("%.2f", s.formation->at_t_s)
+      << " s\n";
   } else {
     o << "formation (monitor)  not measured yet\n";
   }
@@ -794,22 +829,24 @@ std::string render_display(const Snapshot& s, bool ansi) {
   o << "since " << fmt("%.1f", st.since_t_s) << " s  n " << st.samples << "  rms |e| "
     << opt("%.1f", st.rms_position_error_m, kMm) << " mm  max |e| "
     << opt("%.1f", st.max_position_error_m, kMm) << " mm  max |hdg| "
-    << opt("%.3f", st.max_abs_heading_error_rad, kDeg) << " deg  reference d "
-    << fmt("%.2f", s.reference.distance_m) << " m gamma "
-    << fmt("%.1f", s.reference.bearing_rad * kDeg) << " deg\n";
-  char row[160];
-  std::snprintf(row, sizeof row, "%-20s %9s %9s %8s %10s %6s %8s %8s\n", "topic", "received",
-                "accepted", "rejected", "unexpected", "lost", "rate_hz", "age_s");
+    << opt("%.3f", st.max_abs_heading_error_rad, kDeg) << " deg  min separation "
+    << opt("%.3f", st.min_separation_m) << " m  reference d " << fmt("%.2f", s.reference.distance_m)
+    << " m gamma " << fmt("%.1f", s.reference.bearing_rad * kDeg) << " deg\n";
+  char row[224];
+  std::snprintf(row, sizeof row, "%-20s %9s %9s %8s %10s %6s %8s %8s %8s %8s %5s\n", "topic",
+                "received", "accepted", "rejected", "unexpected", "lost", "rate_hz", "age_s",
+                "dds_lost", "deadline", "alive");
   o << row;
   for (std::size_t i = 0; i < kTopicCount; ++i) {
     const TopicStatus& t = s.topics[i];
-    std::snprintf(row, sizeof row, "%-20s %9llu %9llu %8llu %10llu %6llu %8.2f %8s\n",
-                  std::string(topic_key(static_cast<Topic>(i))).c_str(),
-                  static_cast<unsigned long long>(t.received),
-                  static_cast<unsigned long long>(t.accepted),
-                  static_cast<unsigned long long>(t.rejected),
-                  static_cast<unsigned long long>(t.unexpected_mmsi),
-                  static_cast<unsigned long long>(t.lost), t.rate_hz, opt("%.2f", t.age_s).c_str());
+    std::snprintf(
+        row, sizeof row, "%-20s %9llu %9llu %8llu %10llu %6llu %8.2f %8s %8llu %8llu %5d\n",
+        std::string(topic_key(static_cast<Topic>(i))).c_str(),
+        static_cast<unsigned long long>(t.received), static_cast<unsigned long long>(t.accepted),
+        static_cast<unsigned long long>(t.rejected),
+        static_cast<unsigned long long>(t.unexpected_mmsi), static_cast<unsigned long long>(t.lost),
+        t.rate_hz, opt("%.2f", t.age_s).c_str(), static_cast<unsigned long long>(t.dds_lost),
+        static_cast<unsigned long long>(t.deadline_missed), t.alive_writers);
     o << row;
   }
   o << "commands  received " << s.commands.received << "  accepted " << s.commands.accepted

@@ -24,6 +24,11 @@
 //   heading = wrap_to_pi(e_psi) (rad, [-pi, pi)),  position error |e| = |[e_N, e_E]| (m)
 // Statistics over the states with t >= epoch + steady_from_s: count, rms and max |e|,
 // max |heading|.
+//
+// Separation (issue 5, no collision course): for the same states, the centre-to-centre
+// distance |[N, E] - [N_m(t), E_m(t)]| (m) between the vessel and the leader pose x_m(t) above;
+// its minimum over the whole run (every measured state, not only the steady window) and when it
+// happened; the separation_low alarm while the newest one is under min_separation_m.
 
 #include <Eigen/Core>
 #include <array>
@@ -81,10 +86,14 @@ struct MonitorConfig {
   double steady_from_s = 0.0;  ///< start of the formation statistics window, scenario s
   double stale_after_s = 1.0;  ///< leader report age that raises report_gap, s, > 0
   double period_s = 1.0;       ///< status period: window of rate_hz and invalid_samples, s, > 0
+  /// Centre-to-centre distance to the leader under which separation_low is raised, m, >= 0;
+  /// 0: no alarm.
+  double min_separation_m = 0.0;
 };
 
 /// Throws std::invalid_argument naming the field and value: MMSIs not 9 digits or equal,
-/// non-finite or non-positive stale_after_s / period_s, negative or non-finite steady_from_s,
+/// non-finite or non-positive stale_after_s / period_s, negative or non-finite steady_from_s
+/// or min_separation_m,
 /// a reference outside the scenario schema's ranges (d in [0, 1e4] m, gamma and alpha in
 /// [-pi, pi] rad).
 void check(const MonitorConfig& config);
@@ -133,6 +142,18 @@ struct TopicStatus {
   std::uint64_t lost = 0;             ///< sequence numbers skipped, summed over the streams
   double rate_hz = 0.0;               ///< accepted per scenario s over the last period
   std::optional<double> age_s;        ///< now - newest accepted source time, s
+  // The monitor's own reader's QoS events (Fast DDS listener counts, set by the shell with
+  // MonitorCore::set_link_stats; periods are wall time):
+  std::uint64_t dds_lost = 0;         ///< samples Fast DDS reported lost (on_sample_lost)
+  std::uint64_t deadline_missed = 0;  ///< requested deadline missed (topics with a deadline)
+  std::int32_t alive_writers = 0;     ///< matched writers alive now (liveliness)
+};
+
+/// What the shell's DDS reader of one topic counted (dds::LinkStats, without DDS).
+struct LinkCounts {
+  std::uint64_t dds_lost = 0;
+  std::uint64_t deadline_missed = 0;
+  std::int32_t alive_writers = 0;
 };
 
 struct ShipStatus {
@@ -153,6 +174,8 @@ struct FollowerStatus {
 
 struct FormationSample {
   FormationError error;
+  /// Centre-to-centre distance vessel - leader (x_m(t)) in the horizontal plane, m.
+  double separation_m = 0.0;
   double at_t_s = 0.0;  ///< the own-ship state's source time, scenario s
 };
 
@@ -164,6 +187,10 @@ struct FormationStats {
   std::optional<double> rms_position_error_m;  ///< nullopt with no samples
   std::optional<double> max_position_error_m;
   std::optional<double> max_abs_heading_error_rad;
+  /// Smallest separation over every measured state (the whole run, not only since since_t_s)
+  /// and the source time of that state, scenario s; nullopt before the first.
+  std::optional<double> min_separation_m;
+  std::optional<double> min_separation_at_t_s;
 };
 
 struct LastCommand {
@@ -189,9 +216,10 @@ enum class AlarmKind : std::uint8_t {
   kReportGap,           ///< leader report age > stale_after_s (or none yet)
   kCommandsStale,       ///< the vessel reports navigation status 2 (not under command)
   kFollowerSafe,        ///< the newest CoordinationStatus is in safe mode
+  kSeparationLow,       ///< the newest separation is under MonitorConfig::min_separation_m
 };
 /// "second_follower", "unexpected_mmsi", "invalid_samples", "report_gap", "commands_stale",
-/// "follower_safe".
+/// "follower_safe", "separation_low".
 std::string_view alarm_name(AlarmKind kind);
 
 struct Alarm {
@@ -249,6 +277,11 @@ class MonitorCore {
   /// The picture at now_unix_ns.
   Snapshot snapshot(std::int64_t now_unix_ns) const;
 
+  /// The shell's DDS reader counts of topic t (copied into its TopicStatus by snapshot()).
+  void set_link_stats(Topic t, const LinkCounts& counts) {
+    link_[static_cast<std::size_t>(t)] = counts;
+  }
+
   /// The offset the formation is measured against now.
   const control::ReferenceOffset& reference() const { return reference_; }
   const MonitorConfig& config() const { return config_; }
@@ -284,6 +317,7 @@ class MonitorCore {
   ais::LocalNedFrame frame_;
   control::ReferenceOffset reference_;
   std::array<TopicState, kTopicCount> topics_{};
+  std::array<LinkCounts, kTopicCount> link_{};
   std::deque<LeaderSample> leader_history_;
   std::deque<LeaderSample> pending_states_;  ///< own-ship poses waiting for a leader report
   std::uint64_t skipped_ = 0;
@@ -293,6 +327,7 @@ class MonitorCore {
   std::optional<FormationSample> formation_;
   std::uint64_t stat_samples_ = 0;
   double stat_sum_sq_m2_ = 0.0, stat_max_m_ = 0.0, stat_max_heading_rad_ = 0.0;
+  std::optional<FormationSample> min_separation_;  ///< the state with the smallest separation
   std::optional<LastCommand> last_command_;
   std::int64_t last_command_source_ns_ = 0;
   std::optional<std::int64_t> last_command_report_ns_;

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -226,6 +227,131 @@ TEST(FollowerProcess, CommandsTowardsTheReferenceDropsBadReportsAndStopsOnSigter
   std::cout << "commands=" << got.size() << " expected=" << expected
             << " pushing_east=" << pushing_east << " first_force_y_n=" << got.front().force_y_n()
             << " last_force_y_n=" << got.back().force_y_n() << '\n';
+}
+
+// QoS events feed the modes (issue 5): at time scale 1 the reports' 200 ms wall deadline is
+// 0.2 scenario s, so when the test's leader stops publishing the follower must be COASTING
+// (reason deadline_missed) with the report age still well under --coast-after-s (1 s), its
+// status counting the misses; the next fresh report brings COORDINATING back. Then the leader's
+// writer goes away altogether: leader_alive false in the status, and COASTING again before the
+// report age reaches 1 s. Every wait is a condition with a deadline.
+TEST(FollowerProcess, DeadlineMissedAndLivelinessLostCoastBeforeTheReportAgeDoes) {
+  dds::ParticipantOptions options;
+  options.domain_id = test_domain();
+  options.profiles_file = ALONGSIDE_PROFILES_FILE;
+  dds::Participant participant(options);
+  std::optional<PositionWriter> leader_out;
+  leader_out.emplace(participant, "alongside/position_report", "position_report_writer");
+  OwnStateWriter own_out(participant, "alongside/own_ship_state", "own_ship_state_writer");
+  StatusReader statuses(participant, "alongside/coordination_status", "coordination_status_reader",
+                        std::size_t{10000});
+  constexpr double kScale = 1.0;
+  const std::int64_t epoch_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count();
+  dds::ScaledClock clock(kScale,
+                         std::chrono::system_clock::time_point(
+                             std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                 std::chrono::nanoseconds(epoch_ns))));
+  testing::Process follower(
+      follower_args({"--config", "t5.1", "--time-scale", "1", "--epoch-unix-ns",
+                     std::to_string(epoch_ns), "--duration-s", "0", "--domain",
+                     std::to_string(test_domain()), "--profiles", ALONGSIDE_PROFILES_FILE}),
+      scratch("qos_modes"));
+  ASSERT_TRUE(leader_out->wait_for_match(20s)) << follower.stderr_text();
+  ASSERT_TRUE(own_out.wait_for_match(20s)) << follower.stderr_text();
+  ASSERT_TRUE(statuses.wait_for_match(20s)) << follower.stderr_text();
+
+  const ais::LocalNedFrame frame(kOrigin);
+  std::uint64_t seq = 0;
+  // One 10 Hz tick of the test's ships (the only sleep: pacing its own publishers); the leader
+  // only while `leader_on`.
+  const auto tick = [&](bool leader_on) {
+    const std::int64_t now_ns = clock.now_unix_ns();
+    if (leader_on) {
+      EXPECT_TRUE(leader_out->write(
+          dds::to_dds(still_report(frame, kLeaderMmsi, seq, now_ns, 0.0, 0.0, 0.0))));
+    }
+    ais::OwnShipState own;
+    own.position = still_report(frame, kVesselMmsi, seq, now_ns, 0.0, -3.0, 0.0);
+    own.linear_velocity_valid = true;
+    own.yaw_rate_valid = true;
+    EXPECT_TRUE(own_out.write(dds::to_dds(own)));
+    ++seq;
+  };
+  // Publishes (leader per `leader_on`) until a status satisfies pred or the wall deadline
+  // passes; returns that status.
+  const auto until_status = [&](bool leader_on, std::chrono::milliseconds within,
+                                const std::function<bool(const ais::CoordinationStatus&)>& pred)
+      -> std::optional<ais::CoordinationStatus> {
+    const auto until = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < until) {
+      const auto next = std::chrono::steady_clock::now() + 100ms;
+      tick(leader_on);
+      while (auto st = statuses.try_take()) {
+        const ais::CoordinationStatus plain = dds::to_plain(*st);
+        if (pred(plain)) return plain;
+      }
+      std::this_thread::sleep_until(next);
+    }
+    return std::nullopt;
+  };
+  using M = ais::CoordinationMode;
+
+  // 1. Coordinating on fresh reports.
+  const std::optional<ais::CoordinationStatus> steady =
+      until_status(true, 10s, [](const ais::CoordinationStatus& st) {
+        return st.mode == M::kCoordinating && st.reports_received >= 10;
+      });
+  ASSERT_TRUE(steady.has_value()) << "never coordinating\n" << follower.stderr_text();
+  EXPECT_TRUE(steady->leader_alive);
+  EXPECT_LT(steady->report_age_s, 0.5);
+
+  // 2. The leader stops publishing (its writer stays alive): deadline missed, COASTING while
+  //    the report is younger than --coast-after-s.
+  const std::optional<ais::CoordinationStatus> coasting = until_status(
+      false, 5s, [](const ais::CoordinationStatus& st) { return st.mode == M::kPredicting; });
+  ASSERT_TRUE(coasting.has_value()) << "never coasting\n" << follower.stderr_text();
+  EXPECT_LT(coasting->report_age_s, 1.0) << "coasted only on the report age";
+  EXPECT_GT(coasting->reports_deadline_missed, steady->reports_deadline_missed);
+  EXPECT_TRUE(coasting->leader_alive);
+  EXPECT_TRUE(ais::validate(*coasting).ok()) << ais::validate(*coasting).error().message();
+  // The misses keep growing while the leader is silent.
+  const std::optional<ais::CoordinationStatus> more =
+      until_status(false, 3s, [&](const ais::CoordinationStatus& st) {
+        return st.reports_deadline_missed > coasting->reports_deadline_missed;
+      });
+  ASSERT_TRUE(more.has_value()) << follower.stderr_text();
+  EXPECT_EQ(more->mode, M::kPredicting);
+
+  // 3. Reports again: COORDINATING on the next fresh report.
+  const std::optional<ais::CoordinationStatus> back = until_status(
+      true, 5s, [](const ais::CoordinationStatus& st) { return st.mode == M::kCoordinating; });
+  ASSERT_TRUE(back.has_value()) << "never coordinating again\n" << follower.stderr_text();
+
+  // 4. The leader's writer goes away: not alive, COASTING before the report age reaches 1 s.
+  leader_out.reset();
+  const std::optional<ais::CoordinationStatus> gone =
+      until_status(false, 5s, [](const ais::CoordinationStatus& st) { return !st.leader_alive; });
+  ASSERT_TRUE(gone.has_value()) << "leader_alive never false\n" << follower.stderr_text();
+  EXPECT_EQ(gone->mode, M::kPredicting);
+
+  follower.signal(SIGTERM);
+  const std::optional<int> code = follower.wait(10s);
+  ASSERT_TRUE(code.has_value()) << "no exit within 10 s of SIGTERM\n" << follower.stderr_text();
+  EXPECT_EQ(*code, 0) << follower.stderr_text();
+  const std::string err = follower.stderr_text();
+  EXPECT_NE(err.find("mode from=coordinating to=coasting"), std::string::npos) << err;
+  EXPECT_NE(err.find("reason=\"deadline_missed report_age_s=0."), std::string::npos) << err;
+  EXPECT_NE(err.find("mode from=coasting to=coordinating"), std::string::npos) << err;
+  // Deleting the writer unmatches it at once (alive_writers 0); a deadline could not have
+  // fired yet (0.2 s wall), so a status that young says the liveliness did it.
+  if (gone->report_age_s < 0.2) {
+    EXPECT_NE(err.find("reason=\"liveliness_lost report_age_s=0."), std::string::npos) << err;
+  }
+  std::cout << "coasting report_age_s=" << coasting->report_age_s
+            << " reports_deadline_missed=" << coasting->reports_deadline_missed
+            << " gone report_age_s=" << gone->report_age_s << '\n';
 }
 
 TEST(FollowerProcess, BadScenarioFieldExitsOneNamingIt) {

@@ -202,7 +202,9 @@ TEST(MonitorProcess, CountsAlarmsFormationAndFinalLineOnSigterm) {
       monitor_args({"--config", "t5.1", "--time-scale", "10", "--epoch-unix-ns",
                     std::to_string(epoch_ns), "--domain", std::to_string(test_domain()),
                     "--profiles", ALONGSIDE_PROFILES_FILE, "--status-out", stream.string(),
-                    "--status-period-s", "0.5", "--display", "off"}),
+                    "--status-period-s", "0.5", "--display", "off",
+                    // The separation alarm's threshold comes from the scenario by default.
+                    "--set", "reference.min_separation_m=0.5"}),
       dir / "out");
   ASSERT_TRUE(fleet.wait_for_monitor()) << monitor.stderr_text();
   LineTail tail(stream);
@@ -278,10 +280,35 @@ TEST(MonitorProcess, CountsAlarmsFormationAndFinalLineOnSigterm) {
     }
   }
   EXPECT_TRUE(detail_names_both) << l["alarms"].dump();
+  // The monitor's own readers' QoS counts, per topic: the test's writers are alive.
+  EXPECT_GE(l["topics"]["position_report"]["alive_writers"].get<int>(), 1);
+  EXPECT_GE(l["topics"]["own_ship_state"]["alive_writers"].get<int>(), 1);
+  EXPECT_EQ(l["topics"]["station_setpoint"]["alive_writers"], 0);
+  for (const char* key : {"dds_lost", "deadline_missed"}) {
+    EXPECT_TRUE(l["topics"]["position_report"][key].is_number_unsigned()) << key;
+  }
+  EXPECT_NEAR(l["formation"]["separation_m"].get<double>(), std::hypot(0.1, 1.0), 1e-3);
+  EXPECT_FALSE(has_alarm(l, "separation_low")) << l["alarms"].dump();
   // Status lines on the 0.5 s grid, in order.
   for (std::size_t i = 1; i < seen.size(); ++i) {
     EXPECT_GT(seen[i]["t_s"].get<double>(), seen[i - 1]["t_s"].get<double>());
   }
+
+  // Phase 3: the vessel closes to 0.3 m abeam of the leader's centre, under the scenario's
+  // min_separation_m 0.5: separation_low, and the run's minimum.
+  const std::optional<json> close = run_until(
+      0.0, -0.3, [](const json& x) { return has_alarm(x, "separation_low"); }, 10s);
+  ASSERT_TRUE(close) << "no separation_low\nlast: "
+                     << (seen.empty() ? std::string("none") : seen.back().dump()) << "\n"
+                     << monitor.stderr_text();
+  EXPECT_NEAR((*close)["formation"]["separation_m"].get<double>(), 0.3, 1e-3);
+  EXPECT_NEAR((*close)["formation_stats"]["min_separation_m"].get<double>(), 0.3, 1e-3);
+  EXPECT_GT((*close)["formation_stats"]["min_separation_at_t_s"].get<double>(), 0.0);
+  // Back out to 1 m: the alarm clears, the minimum stays.
+  const std::optional<json> apart = run_until(
+      0.0, -1.0, [](const json& x) { return !has_alarm(x, "separation_low"); }, 10s);
+  ASSERT_TRUE(apart) << monitor.stderr_text();
+  EXPECT_NEAR((*apart)["formation_stats"]["min_separation_m"].get<double>(), 0.3, 1e-3);
 
   monitor.signal(SIGTERM);
   const std::optional<int> code = monitor.wait(10s);
@@ -298,6 +325,8 @@ TEST(MonitorProcess, CountsAlarmsFormationAndFinalLineOnSigterm) {
   EXPECT_NE(err.find("latitude_deg"), std::string::npos) << err;
   EXPECT_NE(err.find("mmsi=257000099"), std::string::npos) << err;
   EXPECT_NE(err.find("second follower"), std::string::npos) << err;
+  EXPECT_NE(err.find("min_separation_m=0.5"), std::string::npos) << err;
+  EXPECT_NE(err.find("alarm raised kind=separation_low"), std::string::npos) << err;
   std::cout << "status_lines=" << seen.size() + rest.size() << " final=" << final_line.dump()
             << '\n';
 }
@@ -383,7 +412,7 @@ TEST(MonitorProcess, HelpListsEveryOption) {
        {"--config", "--set", "--domain", "--profiles", "--time-scale", "--epoch-unix-ns",
         "--duration-s", "--origin-lat-deg", "--origin-lon-deg", "--log-level", "--leader-mmsi",
         "--vessel-mmsi", "--status-out", "--status-period-s", "--steady-from-s", "--display",
-        "--stale-after-s", "--help"}) {
+        "--stale-after-s", "--min-separation-m", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

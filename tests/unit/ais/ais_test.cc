@@ -419,6 +419,14 @@ TEST(AisLinkValidateTest, ThrustSetpointStatus) {
   st.reference_bearing_rad = 0.0;
   st.reference_distance_m = -0.5;
   EXPECT_EQ(validate(st).error().field, "CoordinationStatus.reference_distance_m");
+  st.reference_distance_m = 0.0;
+  // The QoS event counts and leader_alive: every value is valid.
+  st.reports_deadline_missed = UINT64_MAX;
+  st.reports_dds_lost = UINT64_MAX;
+  st.own_states_deadline_missed = UINT64_MAX;
+  st.commands_deadline_missed = UINT64_MAX;
+  st.leader_alive = true;
+  EXPECT_TRUE(validate(st).ok());
 }
 
 // ---- Unit conversions -------------------------------------------------------------------------

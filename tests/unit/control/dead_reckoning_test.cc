@@ -49,21 +49,33 @@ TEST(LeaderPoseAtTest, InterpolatesBeforeTheNewest) {
   expect_near(leader_pose_at(s, sample(2 * kS, {7, 7, 7}), 3 * kS), {11, 13, 0.2}, "same time");
 }
 
-TEST(ExtrapolatedLeaderPoseTest, HorizonOfTwoIntervals) {
+TEST(ExtrapolatedLeaderPoseTest, HorizonIsTheLargerOfTheLimitAndTwoIntervals) {
   const PoseSample p = sample(0, {0, 0, 0});
-  const PoseSample s = sample(kS / 10, {0.1, 0, 0});  // 0.1 s interval: horizon 0.2 s
-  ASSERT_TRUE(extrapolated_leader_pose(s, p, 3 * kS / 10));
-  expect_near(*extrapolated_leader_pose(s, p, 3 * kS / 10), {0.3, 0, 0}, "at the horizon");
-  EXPECT_FALSE(extrapolated_leader_pose(s, p, 3 * kS / 10 + 1));
+  const PoseSample s = sample(kS / 10, {0.1, 0, 0});  // 0.1 s interval, 1 m/s north
+  // The default horizon (kDeadReckonHorizonS = 10 s) reaches through a whole coasting gap.
+  ASSERT_TRUE(extrapolated_leader_pose(s, p, kS / 10 + 10 * kS));
+  expect_near(*extrapolated_leader_pose(s, p, kS / 10 + 10 * kS), {10.1, 0, 0}, "at 10 s");
+  EXPECT_FALSE(extrapolated_leader_pose(s, p, kS / 10 + 10 * kS + 1));
+  // A short limit: two report intervals (0.2 s) still count.
+  ASSERT_TRUE(extrapolated_leader_pose(s, p, 3 * kS / 10, 0.05));
+  expect_near(*extrapolated_leader_pose(s, p, 3 * kS / 10, 0.05), {0.3, 0, 0}, "two intervals");
+  EXPECT_FALSE(extrapolated_leader_pose(s, p, 3 * kS / 10 + 1, 0.05));
+  // Long intervals (AIS at 6 s): two of them, 12 s, beyond a 10 s limit.
+  const PoseSample q = sample(-6 * kS, {-6.0, 0, 0});
+  const PoseSample r = sample(0, {0, 0, 0});
+  EXPECT_TRUE(extrapolated_leader_pose(r, q, 12 * kS));
+  EXPECT_FALSE(extrapolated_leader_pose(r, q, 12 * kS + 1));
 }
 
 TEST(ExtrapolatedLeaderPoseTest, SingleReportNeedsAGroundVelocity) {
   PoseSample s = sample(5 * kS, {1, 1, 1});
   EXPECT_FALSE(extrapolated_leader_pose(s, std::nullopt, 5 * kS + 1));
   s.ground_velocity_n = Eigen::Vector2d(1, 0);
-  ASSERT_TRUE(extrapolated_leader_pose(s, std::nullopt, 6 * kS));
-  expect_near(*extrapolated_leader_pose(s, std::nullopt, 6 * kS), {2, 1, 1}, "kPredictAfterS");
-  EXPECT_FALSE(extrapolated_leader_pose(s, std::nullopt, 6 * kS + 1));
+  ASSERT_TRUE(extrapolated_leader_pose(s, std::nullopt, 6 * kS, 1.0));
+  expect_near(*extrapolated_leader_pose(s, std::nullopt, 6 * kS, 1.0), {2, 1, 1}, "horizon 1 s");
+  EXPECT_FALSE(extrapolated_leader_pose(s, std::nullopt, 6 * kS + 1, 1.0));
+  EXPECT_TRUE(extrapolated_leader_pose(s, std::nullopt, 15 * kS));  // the default 10 s
+  EXPECT_FALSE(extrapolated_leader_pose(s, std::nullopt, 15 * kS + 1));
 }
 
 TEST(OwnPoseAtTest, MeasuredVelocityElseDifferenceNeverBackwards) {

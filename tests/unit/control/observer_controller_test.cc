@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
+#include <limits>
 #include <memory>
 #include <numbers>
 
@@ -123,6 +125,80 @@ TEST_P(BothFeedbacks, RejectsNonFiniteInputNamingTheField) {
   m.leader_eta_n = Eigen::Vector3d::Zero();
   EXPECT_THROW(law->step(m, 0.0), std::invalid_argument);
   EXPECT_THROW(law->step(m, std::nan("")), std::invalid_argument);
+}
+
+TEST_P(BothFeedbacks, RestartFromMeasurementsStartsOnTheActualOffsetWithoutAThrustStep) {
+  // A follower joining a fleet under way (issue 5 re-entry): the leader steams north at
+  // 0.2 m/s; the follower is 2 m behind its station (1 m starboard), with the leader's
+  // velocity. A cold start (the scenario's estimator guess at the origin, at rest) kicks the
+  // thrust; restart_from_measurements() starts the observer on the measured state and the
+  // reference on the actual offset, then glides it to the station (Sec. 4.5).
+  const Eigen::Vector3d v_m(0.2, 0.0, 0.0);
+  auto run = [&](bool restart, double& first_max, double& error_after) {
+    EstimatorInitialState init;  // the origin, at rest
+    auto law = make(GetParam(), init);
+    if (restart) law->restart_from_measurements();
+    first_max = 0.0;
+    Eigen::Vector3d x(8.0, 1.0, 0.0);  // 2 m behind the station at 10 m north
+    for (int k = 0; k <= 200; ++k) {
+      const double t = 0.01 * k;
+      CoordinationMeasurements m;
+      m.t_s = t;
+      m.leader_eta_n = Eigen::Vector3d(10.0 + 0.2 * t, 0.0, 0.0);
+      m.reported.leader_eta_dot_n = v_m;
+      m.follower_eta_n = x;
+      m.follower_eta_dot_n = v_m;
+      m.reported.follower_eta_dot_n = v_m;
+      const CoordinationCommand c = law->step(m, 0.01);
+      if (!c.tau_b.allFinite()) {  // the cold start can blow up: as bad as it gets
+        first_max = std::numeric_limits<double>::infinity();
+        break;
+      }
+      if (t <= 1.0) first_max = std::max(first_max, c.tau_b.cwiseAbs().maxCoeff());
+      if (k == 0 && restart) {
+        EXPECT_LT(c.estimates.e_n.norm(), 1e-12) << "the shaped reference starts at x";
+        EXPECT_LT((c.estimates.x_dot_r_hat_n - v_m).norm(), 1e-9)
+            << "the leader velocity estimate starts at the reported one";
+      }
+      x += v_m * 0.01;  // only the law's first response is judged (2 s; no plant here)
+    }
+    error_after = 0.0;
+  };
+  double cold = 0.0, warm = 0.0, unused = 0.0;
+  run(false, cold, unused);
+  run(true, warm, unused);
+  std::cout << "[ restart  ] max |tau| in the first second: cold " << cold << ", warm " << warm
+            << "\n";
+  // The cold start: the observer's transient from the origin, and the full 2 m error at once.
+  // The warm one: the glide asks for the first millimetres of the 2 m only.
+  EXPECT_GT(cold, 20.0);
+  EXPECT_LT(warm, 0.05 * cold) << "cold " << cold << " N, warm " << warm << " N";
+}
+
+TEST(FrontEnd, ReentryGlideReachesTheStationAndSwitchesItselfOff) {
+  MeasurementFrontEnd fe(ReferenceOffset{1.0, kPi / 2, 0.0});
+  fe.restart_sync_from_actual(DynamicSyncParams{});
+  CoordinationMeasurements m;
+  m.leader_eta_n = Eigen::Vector3d::Zero();
+  m.follower_eta_n = Eigen::Vector3d(-2.0, 1.0, 0.0);  // 2 m behind the station
+  MeasurementFrontEnd::Processed first = fe.process(m, 0.01, false);
+  ASSERT_TRUE(first.x_r_n);
+  EXPECT_LT((*first.x_r_n - m.follower_eta_n).norm(), 1e-12);
+  EXPECT_TRUE(fe.reentry_glide_active());
+  double overshoot_m = 0.0;  // past the station, along the approach (north)
+  int k = 1;
+  for (; k < 100000 && fe.reentry_glide_active(); ++k) {
+    m.t_s = 0.01 * k;
+    const MeasurementFrontEnd::Processed p = fe.process(m, 0.01, false);
+    overshoot_m = std::max(overshoot_m, p.x_r_n->x());
+  }
+  EXPECT_FALSE(fe.reentry_glide_active()) << "glide still on after " << 0.01 * k << " s";
+  EXPECT_FALSE(fe.dynamic_sync_enabled());
+  EXPECT_LT(0.01 * k, 120.0);
+  // (4.80) with lambda = 0.77 is slightly underdamped: a few per cent of the 2 m at most.
+  EXPECT_LT(overshoot_m, 0.1) << "the shaped reference overshot the station";
+  const MeasurementFrontEnd::Processed last = fe.process(m, 0.01, false);
+  EXPECT_LT((*last.x_r_n - Eigen::Vector3d(0.0, 1.0, 0.0)).norm(), 1e-12);
 }
 
 INSTANTIATE_TEST_SUITE_P(ObserverController, BothFeedbacks, ::testing::Values(true, false),

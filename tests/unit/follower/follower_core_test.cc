@@ -291,7 +291,7 @@ TEST(LeaderPose, ExtrapolatesLinearlyFromTheTwoNewestFixesAcrossNorth) {
   EXPECT_EQ(leader_pose_at(newest, newest, 2'000'000'000), newest.eta_n);
 }
 
-TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeForTwoIntervals) {
+TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeUpToTheHorizon) {
   const LeaderFix prev{1, 1'000'000'000, Eigen::Vector3d(0.0, 0.0, 0.5), std::nullopt,
                        std::nullopt};
   const LeaderFix newest{2, 1'100'000'000, Eigen::Vector3d(0.02, 0.0, 0.5), std::nullopt,
@@ -307,10 +307,16 @@ TEST(BetweenSamples, ExtrapolateDeadReckonsBothFixesToTheStepTimeForTwoIntervals
   EXPECT_NEAR(m.leader_eta_n->x(), 0.04, 1e-12);    // one interval ahead
   EXPECT_NEAR(m.follower_eta_n.x(), 1.002, 1e-12);  // 20 ms at the measured 0.1 m/s
 
-  // Past two report intervals the scheme predicts on its own: no leader measurement.
+  // Through a gap up to the horizon (the staleness limit): 5 s later, 1 m further north.
+  control::CoordinationMeasurements gap;
+  between_samples(gap, BetweenSamples::kExtrapolate, 6'100'000'000, newest, prev, own,
+                  no_previous_own, 10.0);
+  ASSERT_TRUE(gap.leader_eta_n.has_value());
+  EXPECT_NEAR(gap.leader_eta_n->x(), 1.02, 1e-9);
+  // Past the horizon the scheme predicts on its own: no leader measurement.
   control::CoordinationMeasurements late;
   between_samples(late, BetweenSamples::kExtrapolate, 1'300'000'001, newest, prev, own,
-                  no_previous_own);
+                  no_previous_own, 0.1);
   EXPECT_FALSE(late.leader_eta_n.has_value());
 
   // Hold changes nothing.
@@ -330,7 +336,7 @@ TEST(LeaderPose, DeadReckonsOnTheReportedSogCogAndRotFromTheFirstReport) {
   EXPECT_NEAR(at.x(), 1.0, 1e-12);
   EXPECT_NEAR(at.y(), 2.1, 1e-12);
   EXPECT_NEAR(at.z(), 0.35, 1e-12);
-  // between_samples uses it from the first report on, within kPredictAfterS.
+  // between_samples uses it from the first report on, within the horizon.
   const OwnFix own{1, 1'500'000'000, Eigen::Vector3d::Zero(), std::nullopt};
   control::CoordinationMeasurements m;
   between_samples(m, BetweenSamples::kExtrapolate, 1'500'000'000, only, std::nullopt, own,
@@ -339,7 +345,7 @@ TEST(LeaderPose, DeadReckonsOnTheReportedSogCogAndRotFromTheFirstReport) {
   EXPECT_NEAR(m.leader_eta_n->y(), 2.1, 1e-12);
   control::CoordinationMeasurements late;
   between_samples(late, BetweenSamples::kExtrapolate, 2'000'000'001, only, std::nullopt, own,
-                  std::nullopt);
+                  std::nullopt, 1.0);
   EXPECT_FALSE(late.leader_eta_n.has_value());
 }
 
@@ -436,6 +442,65 @@ TEST(ModeMachine, ReportsLateAgainWhileRejoiningCoastAndABadConfigIsNamed) {
     EXPECT_NE(std::string(e.what()).find("safe_after_s"), std::string::npos) << e.what();
   }
   EXPECT_EQ(safe_policy_name(SafePolicy::kBreakAway), "break_away");
+}
+
+TEST(ModeMachine, ADeadlineMissedCoastsAtOnceAndTheNextFreshReportCoordinates) {
+  using M = ais::CoordinationMode;
+  ModeMachine m(ModeConfig{});  // coast after 1 s
+  ASSERT_EQ(m.step(0.0, true, 0.0, 0.0)->to, M::kCoordinating);
+  LinkEvents missed;
+  missed.deadline_missed = true;
+  missed.report_interval_s = 0.1;
+  // Not yet overdue in scenario time (a wall-time deadline at a time scale below 1): ignored.
+  EXPECT_FALSE(m.step(1.0, true, 0.12, 0.0, missed).has_value());
+  EXPECT_EQ(m.mode(), M::kCoordinating);
+  // Overdue (0.2 s > 1.5 x 0.1 s) and far below coast_after_s: COASTING at once.
+  const auto coast = m.step(1.1, true, 0.2, 0.0, missed);
+  ASSERT_TRUE(coast.has_value());
+  EXPECT_EQ(coast->from, M::kCoordinating);
+  EXPECT_EQ(coast->to, M::kPredicting);
+  EXPECT_EQ(coast->reason.rfind("deadline_missed", 0), 0U) << coast->reason;
+  EXPECT_NE(coast->reason.find("report_age_s=0.2"), std::string::npos) << coast->reason;
+  // While the event lasts a report age under coast_after_s does not bring it back.
+  EXPECT_FALSE(m.step(1.2, true, 0.3, 0.0, missed).has_value());
+  EXPECT_EQ(m.mode(), M::kPredicting);
+  // The next fresh report (the shell clears the event with it): COORDINATING.
+  const auto back = m.step(1.3, true, 0.01, 0.0, LinkEvents{});
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->to, M::kCoordinating);
+  // Without a known report interval any deadline miss counts.
+  LinkEvents unknown_rate;
+  unknown_rate.deadline_missed = true;
+  EXPECT_EQ(m.step(1.4, true, 0.05, 0.0, unknown_rate)->to, M::kPredicting);
+  // Still safe after safe_after_s, whatever the events say.
+  EXPECT_EQ(m.step(12.0, true, 10.5, 0.0, unknown_rate)->to, M::kSafe);
+  // SAFE leaves only on a fresh report without an event.
+  EXPECT_FALSE(m.step(12.1, true, 0.05, 0.0, unknown_rate).has_value());
+  EXPECT_EQ(m.step(12.2, true, 0.05, 0.0)->to, M::kReentering);
+}
+
+TEST(ModeMachine, LivelinessLostCoastsFromCoordinatingAndRejoiningButNotBeforeTheFirstReport) {
+  using M = ais::CoordinationMode;
+  LinkEvents lost;
+  lost.liveliness_lost = true;
+  ModeMachine m(ModeConfig{});
+  // Waiting: no report yet, no mode from the events.
+  EXPECT_FALSE(m.step(0.0, false, std::nullopt, std::nullopt, lost).has_value());
+  EXPECT_EQ(m.mode(), M::kWaiting);
+  ASSERT_EQ(m.step(0.1, true, 0.0, 0.0)->to, M::kCoordinating);
+  const auto coast = m.step(0.2, true, 0.05, 0.0, lost);
+  ASSERT_TRUE(coast.has_value());
+  EXPECT_EQ(coast->to, M::kPredicting);
+  EXPECT_EQ(coast->reason.rfind("liveliness_lost", 0), 0U) << coast->reason;
+  EXPECT_EQ(m.step(0.3, true, 0.0, 0.0)->to, M::kCoordinating);
+  // REJOINING -> COASTING on the event too.
+  ModeMachine r(ModeConfig{});
+  r.join_running_fleet();
+  ASSERT_EQ(r.step(50.0, true, 0.0, 1.0)->to, M::kReentering);
+  const auto rejoin_coast = r.step(50.1, true, 0.05, 1.0, lost);
+  ASSERT_TRUE(rejoin_coast.has_value());
+  EXPECT_EQ(rejoin_coast->from, M::kReentering);
+  EXPECT_EQ(rejoin_coast->to, M::kPredicting);
 }
 
 TEST(Builders, CommandAndStatusPassValidation) {

@@ -267,6 +267,85 @@ TEST(MonitorCore, StatisticsStartAtSteadyFrom) {
   EXPECT_NEAR(*st.max_abs_heading_error_rad, 0.2, 1e-9);
 }
 
+TEST(MonitorCore, SeparationIsToTheInterpolatedLeaderAndItsMinimumCoversTheWholeRun) {
+  MonitorConfig c = config();
+  c.steady_from_s = 100.0;  // the minimum is not limited to the steady window
+  c.min_separation_m = 0.8;
+  MonitorCore core(c);
+  // Leader heading north at 1 m/s: N = t, E = 0.
+  core.on_sample(report(kLeader, 0, 0.0, 0.0, 0.0, 0.0, 1.0), at(0.0));
+  core.on_sample(report(kLeader, 1, 1.0, 1.0, 0.0, 0.0, 1.0), at(1.0));
+  // t = 0.5: leader at [0.5, 0]; vessel at [0.5, -1]: 1 m abeam.
+  core.on_sample(own(0, 0.5, 0.5, -1.0, 0.0), at(1.0));
+  Snapshot s = core.snapshot(at(1.0));
+  ASSERT_TRUE(s.formation);
+  EXPECT_NEAR(s.formation->separation_m, 1.0, 1e-6);
+  EXPECT_EQ(s.formation_stats.samples, 0U);  // before the steady window
+  ASSERT_TRUE(s.formation_stats.min_separation_m);
+  EXPECT_NEAR(*s.formation_stats.min_separation_m, 1.0, 1e-6);
+  EXPECT_NEAR(*s.formation_stats.min_separation_at_t_s, 0.5, 1e-12);
+  EXPECT_TRUE(s.alarms.empty());
+  // t = 0.75: vessel at [0.25, -0.6]: 0.5 m behind and 0.6 m to port of the interpolated
+  // leader [0.75, 0]; sqrt(0.25 + 0.36) = 0.781 m < 0.8 m: separation_low.
+  core.on_sample(own(1, 0.75, 0.25, -0.6, 0.0), at(1.0));
+  s = core.snapshot(at(1.0));
+  EXPECT_NEAR(s.formation->separation_m, std::sqrt(0.61), 1e-6);
+  EXPECT_NEAR(*s.formation_stats.min_separation_m, std::sqrt(0.61), 1e-6);
+  EXPECT_NEAR(*s.formation_stats.min_separation_at_t_s, 0.75, 1e-12);
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_EQ(s.alarms[0].kind, AlarmKind::kSeparationLow);
+  EXPECT_NE(s.alarms[0].detail.find("separation_m=0.781"), std::string::npos) << s.alarms[0].detail;
+  // Clear again at t = 0.9 (1.2 m abeam); the minimum stays.
+  core.on_sample(own(2, 0.9, 0.9, -1.2, 0.0), at(1.0));
+  s = core.snapshot(at(1.0));
+  EXPECT_NEAR(s.formation->separation_m, 1.2, 1e-6);
+  EXPECT_TRUE(s.alarms.empty());
+  EXPECT_NEAR(*s.formation_stats.min_separation_m, std::sqrt(0.61), 1e-6);
+  EXPECT_NEAR(*s.formation_stats.min_separation_at_t_s, 0.75, 1e-12);
+  EXPECT_EQ(alarm_name(AlarmKind::kSeparationLow), "separation_low");
+
+  // 0 disables the alarm (the measurement stays).
+  MonitorConfig off = config();
+  off.min_separation_m = 0.0;
+  MonitorCore quiet(off);
+  quiet.on_sample(report(kLeader, 0, 0.0, 0.0, 0.0, 0.0), at(0.0));
+  quiet.on_sample(own(0, 0.0, 0.0, -0.1, 0.0), at(0.0));
+  s = quiet.snapshot(at(0.0));
+  EXPECT_NEAR(s.formation->separation_m, 0.1, 1e-6);
+  for (const Alarm& a : s.alarms) EXPECT_NE(a.kind, AlarmKind::kSeparationLow);
+  // A negative or non-finite minimum is a bad config.
+  MonitorConfig bad = config();
+  bad.min_separation_m = -1.0;
+  try {
+    MonitorCore rejected(bad);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("min_separation_m"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MonitorCore, LinkCountsOfTheShellsReadersAppearPerTopic) {
+  MonitorCore core(config());
+  core.set_link_stats(Topic::kPositionReport, LinkCounts{11, 12, 1});
+  core.set_link_stats(Topic::kThrustCommand, LinkCounts{0, 3, 0});
+  Snapshot s = core.snapshot(at(0.0));
+  const auto& pr = s.topics[static_cast<std::size_t>(Topic::kPositionReport)];
+  EXPECT_EQ(pr.dds_lost, 11U);
+  EXPECT_EQ(pr.deadline_missed, 12U);
+  EXPECT_EQ(pr.alive_writers, 1);
+  const auto& tc = s.topics[static_cast<std::size_t>(Topic::kThrustCommand)];
+  EXPECT_EQ(tc.deadline_missed, 3U);
+  EXPECT_EQ(tc.alive_writers, 0);
+  EXPECT_EQ(s.topics[static_cast<std::size_t>(Topic::kOwnShipState)].dds_lost, 0U);
+  // The newest counts win (the shell copies them before every snapshot).
+  core.set_link_stats(Topic::kPositionReport, LinkCounts{13, 12, 0});
+  s = core.snapshot(at(0.0));
+  EXPECT_EQ(s.topics[0].dds_lost, 13U);
+  EXPECT_EQ(s.topics[0].alive_writers, 0);
+  const std::string text = render_display(s, false);
+  EXPECT_NE(text.find("dds_lost"), std::string::npos) << text;
+}
+
 TEST(MonitorCore, CountsPerTopicLostAndLogsInvalidOncePerBurst) {
   MonitorCore core(config());
   EXPECT_TRUE(core.on_sample(report(kLeader, 0, 0.0, 0, 0, 0), at(0.0)).empty());
@@ -444,7 +523,13 @@ TEST(MonitorCore, JsonLineOfAKnownState) {
   cs.along_error_m = 0.1;
   cs.commands_sent = 10;
   cs.setpoints_refused = 1;
+  cs.reports_deadline_missed = 5;
+  cs.reports_dds_lost = 6;
+  cs.leader_alive = true;
+  cs.own_states_deadline_missed = 7;
+  cs.commands_deadline_missed = 8;
   core.on_sample(cs, at(0.1));
+  core.set_link_stats(Topic::kOwnShipState, LinkCounts{3, 4, 1});
   ais::ThrustCommand cmd = command(42, 0, 0.1);
   cmd.leader_report_time_ns = at(0.05);
   core.on_sample(cmd, at(0.1));
@@ -458,11 +543,15 @@ TEST(MonitorCore, JsonLineOfAKnownState) {
   for (const char* key : {"position_report", "static_voyage_data", "own_ship_state",
                           "thrust_command", "coordination_status", "station_setpoint"}) {
     ASSERT_TRUE(j["topics"].contains(key)) << key;
-    for (const char* field :
-         {"received", "accepted", "rejected", "unexpected_mmsi", "lost", "rate_hz", "age_s"}) {
+    for (const char* field : {"received", "accepted", "rejected", "unexpected_mmsi", "lost",
+                              "rate_hz", "age_s", "dds_lost", "deadline_missed", "alive_writers"}) {
       EXPECT_TRUE(j["topics"][key].contains(field)) << key << "." << field;
     }
   }
+  EXPECT_EQ(j["topics"]["own_ship_state"]["dds_lost"], 3);
+  EXPECT_EQ(j["topics"]["own_ship_state"]["deadline_missed"], 4);
+  EXPECT_EQ(j["topics"]["own_ship_state"]["alive_writers"], 1);
+  EXPECT_EQ(j["topics"]["position_report"]["dds_lost"], 0);
   EXPECT_EQ(j["topics"]["position_report"]["accepted"], 2);
   EXPECT_NEAR(j["topics"]["position_report"]["age_s"].get<double>(), 0.4, 1e-9);
   EXPECT_TRUE(j["topics"]["station_setpoint"]["age_s"].is_null());
@@ -480,6 +569,11 @@ TEST(MonitorCore, JsonLineOfAKnownState) {
   EXPECT_EQ(j["follower"]["along_error_m"], 0.1);
   EXPECT_EQ(j["follower"]["commands_sent"], 10);
   EXPECT_EQ(j["follower"]["setpoints_refused"], 1);
+  EXPECT_EQ(j["follower"]["reports_deadline_missed"], 5);
+  EXPECT_EQ(j["follower"]["reports_dds_lost"], 6);
+  EXPECT_EQ(j["follower"]["leader_alive"], true);
+  EXPECT_EQ(j["follower"]["own_states_deadline_missed"], 7);
+  EXPECT_EQ(j["follower"]["commands_deadline_missed"], 8);
   for (const char* field :
        {"across_error_m", "heading_error_rad", "report_age_s", "reports_received",
         "reports_rejected", "reports_lost", "own_states_received", "own_states_rejected",
@@ -491,6 +585,10 @@ TEST(MonitorCore, JsonLineOfAKnownState) {
   EXPECT_NEAR(j["formation"]["across_m"].get<double>(), 0.0, 1e-6);
   EXPECT_NEAR(j["formation"]["position_error_m"].get<double>(), 0.1, 1e-6);
   EXPECT_NEAR(j["formation"]["at_t_s"].get<double>(), 0.1, 1e-9);
+  // The vessel at [0.1, -1.0], the leader at the origin: sqrt(0.01 + 1).
+  EXPECT_NEAR(j["formation"]["separation_m"].get<double>(), std::sqrt(1.01), 1e-6);
+  EXPECT_NEAR(j["formation_stats"]["min_separation_m"].get<double>(), std::sqrt(1.01), 1e-6);
+  EXPECT_NEAR(j["formation_stats"]["min_separation_at_t_s"].get<double>(), 0.1, 1e-9);
   EXPECT_EQ(j["formation_stats"]["samples"], 1);
   EXPECT_NEAR(j["formation_stats"]["rms_position_error_m"].get<double>(), 0.1, 1e-6);
   EXPECT_EQ(j["reference"]["distance_m"], 1.0);
@@ -509,6 +607,9 @@ TEST(MonitorCore, JsonLineOfAKnownState) {
     EXPECT_TRUE(empty[key].is_null()) << key;
   }
   EXPECT_TRUE(empty["formation_stats"]["rms_position_error_m"].is_null());
+  EXPECT_TRUE(empty["formation_stats"]["min_separation_m"].is_null());
+  EXPECT_TRUE(empty["formation_stats"]["min_separation_at_t_s"].is_null());
+  EXPECT_EQ(empty["topics"]["position_report"]["alive_writers"], 0);
   EXPECT_TRUE(empty["commands"]["last"].is_null());
 }
 
