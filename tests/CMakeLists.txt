@@ -1,16 +1,22 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# alongside_add_gtest(<name> SOURCES ... LIBS ... [LABELS ...] [RESOURCE_LOCK lock]): one
-# GoogleTest executable registered with CTest, test by test. Tests sharing a RESOURCE_LOCK never
-# run at the same time (the whole-fleet tests: four processes each on two cores).
+# alongside_add_gtest(<name> SOURCES ... LIBS ... [LABELS label] [RESOURCE_LOCK lock]
+# [RUN_SERIAL]): one GoogleTest executable registered with CTest, test by test. Tests sharing a
+# RESOURCE_LOCK never run at the same time; a RUN_SERIAL test runs with no other test beside it
+# (the whole-fleet tests: four processes at time scale 10 on two cores, where a unit test
+# binary on the other core delayed a report or command enough to double the formation's peak
+# error). One label: a list would be split by gtest_discover_tests' PROPERTIES.
 function(alongside_add_gtest name)
-  cmake_parse_arguments(ARG "" "RESOURCE_LOCK" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "RESOURCE_LOCK" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   alongside_target_options(${name})
-  if(ARG_RESOURCE_LOCK)
+  if(ARG_RESOURCE_LOCK AND ARG_RUN_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
+      RESOURCE_LOCK ${ARG_RESOURCE_LOCK} RUN_SERIAL TRUE)
+  elseif(ARG_RESOURCE_LOCK)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
       RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
   else()

@@ -1,6 +1,7 @@
 #include "common/control/dead_reckoning.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/model/angles.h"
 
@@ -43,6 +44,16 @@ std::optional<Eigen::Vector3d> extrapolated_leader_pose(const PoseSample& newest
   const double horizon_ns = std::max(horizon_s * 1e9, by_intervals_ns);
   if (static_cast<double>(now_ns - newest.source_time_ns) > horizon_ns) return std::nullopt;
   return leader_pose_at(newest, previous, now_ns);
+}
+
+Eigen::Vector3d leader_pose_on_last_course(const PoseSample& newest,
+                                           const std::optional<PoseSample>& previous,
+                                           std::int64_t time_ns, double horizon_s) {
+  Eigen::Vector3d pose = leader_pose_at(newest, previous, time_ns);
+  const auto turn_until_ns =
+      newest.source_time_ns + static_cast<std::int64_t>(std::llround(horizon_s * 1e9));
+  if (time_ns > turn_until_ns) pose.z() = leader_pose_at(newest, previous, turn_until_ns).z();
+  return pose;
 }
 
 Eigen::Vector3d own_pose_at(const PoseSample& newest, const std::optional<PoseSample>& previous,

@@ -65,6 +65,16 @@ std::optional<Eigen::Vector3d> extrapolated_leader_pose(const PoseSample& newest
                                                         std::int64_t now_ns,
                                                         double horizon_s = kDeadReckonHorizonS);
 
+/// The leader on its last course and speed past the dead-reckoning horizon (the follower's
+/// SAFE mode, "hold the last relative course and speed"): the position as leader_pose_at()
+/// (along the reported velocity over ground), the heading as leader_pose_at() at
+/// min(time_ns, t_n + horizon_s), so it continues the dead reckoning without a step at the
+/// horizon and then stops turning.
+Eigen::Vector3d leader_pose_on_last_course(const PoseSample& newest,
+                                           const std::optional<PoseSample>& previous,
+                                           std::int64_t time_ns,
+                                           double horizon_s = kDeadReckonHorizonS);
+
 /// The own pose at time_ns from the newest fix: x(t) = x(t_n) + x_dot (t - t_n) with the fix's
 /// measured eta_dot_n when it has one, else with the finite difference of the two newest fixes
 /// (heading difference wrapped to [-pi, pi)), else the fix. Never backwards in time: for

@@ -35,13 +35,17 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
   }
 
   Processed out;
+  std::optional<double> psi_m;  // the leader's continuous heading, when it came
   if (m.leader_eta_n) {
     Eigen::Vector3d eta_m = *m.leader_eta_n;
     eta_m.z() = leader_heading_.unwrap(eta_m.z());
+    psi_m = eta_m.z();
     if (pending_) {
       if (sync_ && sync_started_) {
         // Keep the shaped reference continuous across the change, then glide (4.80).
-        eps_ += reference_pose(eta_m, offset_) - reference_pose(eta_m, *pending_);
+        const Eigen::Vector3d jump =
+            reference_pose(eta_m, offset_) - reference_pose(eta_m, *pending_);
+        eps_ += leader_frame_eps_ ? to_leader_frame(jump, *psi_m) : jump;
       }
       offset_ = *pending_;
       pending_.reset();
@@ -77,13 +81,27 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
 
   if (sync_) {
     if (!sync_started_ && out.x_r_n) {
-      eps_ = out.x_n - *out.x_r_n;  // start at the follower's actual offset
+      // Start at the follower's actual offset.
+      const Eigen::Vector3d actual = out.x_n - *out.x_r_n;
+      eps_ = leader_frame_eps_ ? to_leader_frame(actual, *psi_m) : actual;
       eps_dot_.setZero();
       eps_ddot_.setZero();
       sync_started_ = true;
     }
-    if (out.x_r_n) *out.x_r_n += eps_;
-    if (out.x_dot_r_n) *out.x_dot_r_n += eps_dot_;
+    if (out.x_r_n && leader_frame_eps_) {
+      // eps in the leader's body frame: x_r' = x_r + R(psi_m) eps, so the glide turns with the
+      // leader; d/dt adds psi_dot R(psi_m) S eps when the leader's rate is reported.
+      *out.x_r_n += from_leader_frame(eps_, *psi_m);
+      if (out.x_dot_r_n) {
+        const double r = m.reported.leader_eta_dot_n->z();
+        *out.x_dot_r_n +=
+            from_leader_frame(eps_dot_, *psi_m) +
+            from_leader_frame(Eigen::Vector3d(-r * eps_.y(), r * eps_.x(), 0.0), *psi_m);
+      }
+    } else if (out.x_r_n) {
+      *out.x_r_n += eps_;
+      if (out.x_dot_r_n) *out.x_dot_r_n += eps_dot_;
+    }
     if (sync_started_) advance_sync(dt_s);
     if (temporary_sync_ && sync_started_ && eps_.norm() < 1e-4 && eps_dot_.norm() < 1e-5) {
       sync_.reset();  // the re-entry glide is over: the configured (unshaped) reference again
@@ -97,7 +115,18 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
   return out;
 }
 
+Eigen::Vector3d MeasurementFrontEnd::to_leader_frame(const Eigen::Vector3d& v_n, double psi) {
+  const double c = std::cos(psi), s = std::sin(psi);
+  return {c * v_n.x() + s * v_n.y(), -s * v_n.x() + c * v_n.y(), v_n.z()};
+}
+
+Eigen::Vector3d MeasurementFrontEnd::from_leader_frame(const Eigen::Vector3d& v_b, double psi) {
+  const double c = std::cos(psi), s = std::sin(psi);
+  return {c * v_b.x() - s * v_b.y(), s * v_b.x() + c * v_b.y(), v_b.z()};
+}
+
 void MeasurementFrontEnd::restart_sync_from_actual(const DynamicSyncParams& params) {
+  leader_frame_eps_ = true;
   if (!sync_) {
     enable_dynamic_sync(params);
     temporary_sync_ = true;

@@ -54,7 +54,10 @@ class MeasurementFrontEnd {
   /// The shaping offset eps (NED), zero without dynamic synchronization.
   const Eigen::Vector3d& sync_offset_n() const { return eps_; }
   /// Re-entry: from the next step with a leader report, eps starts again at the follower's
-  /// actual offset x - x_r (its rates at zero) and glides to zero by (4.80). Without dynamic
+  /// actual offset x - x_r (its rates at zero) and glides to zero by (4.80). From then on eps is
+  /// kept in the leader's body frame (x_r' = x_r + R(psi_m) eps), so the glide turns with the
+  /// leader: held fixed in NED, a glide of metres swings by the leader's heading change towards
+  /// or across it (measured: 0.41 m centre to centre after a 3.4 m drift on t3.3). Without dynamic
   /// synchronization enabled, `params` are used for this glide only: once |eps| < 0.1 mm and
   /// |d(eps)/dt| < 0.01 mm/s the shaping is switched off again (a step of under 0.1 mm).
   /// @throws std::invalid_argument unless lambda > 0 and every Omega > 0.
@@ -74,7 +77,10 @@ class MeasurementFrontEnd {
   double min_separation_m_ = 0.0;
   std::optional<DynamicSyncParams> sync_;
   bool sync_started_ = false;
-  bool temporary_sync_ = false;  ///< sync_ enabled by restart_sync_from_actual only
+  bool temporary_sync_ = false;    ///< sync_ enabled by restart_sync_from_actual only
+  bool leader_frame_eps_ = false;  ///< eps in the leader's body frame (since a re-entry)
+  static Eigen::Vector3d to_leader_frame(const Eigen::Vector3d& v_n, double psi);
+  static Eigen::Vector3d from_leader_frame(const Eigen::Vector3d& v_b, double psi);
   Eigen::Vector3d eps_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_dot_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_ddot_ = Eigen::Vector3d::Zero();

@@ -300,6 +300,14 @@ void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
   }
 }
 
+void hold_last_course(control::CoordinationMeasurements& m, std::int64_t now_unix_ns,
+                      const std::optional<LeaderFix>& newest,
+                      const std::optional<LeaderFix>& previous, double dead_reckon_horizon_s) {
+  if (m.leader_eta_n || !newest) return;
+  m.leader_eta_n = control::leader_pose_on_last_course(sample_of(*newest), sample_of(previous),
+                                                       now_unix_ns, dead_reckon_horizon_s);
+}
+
 void add_reported_rates(control::CoordinationMeasurements& m,
                         const std::optional<LeaderFix>& newest, const OwnFix& own) {
   if (newest && newest->ground_velocity_n) {

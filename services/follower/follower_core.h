@@ -216,6 +216,14 @@ void between_samples(control::CoordinationMeasurements& m, BetweenSamples mode,
                      const std::optional<OwnFix>& previous_own,
                      double dead_reckon_horizon_s = control::kDeadReckonHorizonS);
 
+/// In SAFE, with no leader measurement left (past the dead-reckoning horizon): the leader on
+/// its last course and speed (control::leader_pose_on_last_course), so that the station, the
+/// break-away station included, is held relative to where the leader is heading rather than
+/// to the scheme's own open-loop prediction.
+void hold_last_course(control::CoordinationMeasurements& m, std::int64_t now_unix_ns,
+                      const std::optional<LeaderFix>& newest,
+                      const std::optional<LeaderFix>& previous, double dead_reckon_horizon_s);
+
 /// Fills m.reported (read by a scheme only when it restarts from the measurements): the
 /// leader's x_dot_m = [v_g; ROT] from the newest report's SOG, COG and ROT (when it had both;
 /// a missing ROT as 0), and the own fix's measured NED velocity.
@@ -302,7 +310,7 @@ std::string_view safe_policy_name(SafePolicy p);  ///< "hold", "slow_down", "bre
 struct ModeConfig {
   double coast_after_s = kPredictAfterS;
   double safe_after_s = kSafeAfterS;
-  SafePolicy safe_policy = SafePolicy::kSlowDown;
+  SafePolicy safe_policy = SafePolicy::kBreakAway;
   double slow_down_s = 5.0;
   /// kBreakAway's station distance, m; 0: three times the station's distance.
   double break_away_distance_m = 0.0;

@@ -28,10 +28,13 @@
 // command before both a leader report and an own-ship state (state feedback: with body
 // velocity) arrived. Modes (follower::ModeMachine, every change logged and in
 // CoordinationStatus): COORDINATING; COASTING once the newest report is older than
-// --coast-after-s (1 s); SAFE beyond --safe-after-s (10 s), with --safe-policy (slow_down:
-// thrust to zero over --slow-down-s, then no commands, so the vessel's stale alarm and ramp
-// take over; hold; break_away); REJOINING when reports return (station restored, thrust blended
-// from the last command over --rejoin-ramp-s), COORDINATING once |e| < --rejoin-error-m for
+// --coast-after-s (1 s); SAFE beyond --safe-after-s (10 s), with --safe-policy (break_away,
+// the default: the station glides out; hold; slow_down: thrust to zero over --slow-down-s,
+// then no commands, so the vessel's stale alarm and ramp take over), the leader held on its
+// last course and speed; REJOINING when reports return (estimator restarted on the measured
+// state, the reference gliding from the actual offset to the restored station by dynamic
+// synchronization, thrust blended from the last command over --rejoin-ramp-s),
+// COORDINATING once |e| < --rejoin-error-m for
 // --rejoin-hold-s. The report reader's QoS events also feed the modes: a requested deadline
 // missed since the newest report (while that report is overdue by 1.5 report intervals), or
 // the leader's writer not alive any more (liveliness lost since the newest report), make the
@@ -290,16 +293,17 @@ int run_follower(int argc, char** argv) {
                  "also how long the leader is dead-reckoned on its newest report")
       ->capture_default_str();
   app.add_option("--safe-policy", modes.safe_policy,
-                 "In SAFE: hold (keep following the predicted leader), slow_down (thrust to zero "
-                 "over --slow-down-s, then no commands: the vessel's stale alarm) or break_away "
-                 "(station moved out to --break-away-distance-m while predicting)")
+                 "In SAFE: break_away (the station glides out to --break-away-distance-m), hold "
+                 "(keep the station; both from the leader on its last course and speed) or "
+                 "slow_down (thrust to zero over --slow-down-s, then no commands: the vessel's "
+                 "stale alarm; the vessel drifts while the leader manoeuvres)")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, follower::SafePolicy>{
               {"hold", follower::SafePolicy::kHold},
               {"slow_down", follower::SafePolicy::kSlowDown},
               {"break_away", follower::SafePolicy::kBreakAway}},
           CLI::ignore_case))
-      ->default_str("slow_down");
+      ->default_str("break_away");
   app.add_option("--slow-down-s", modes.slow_down_s,
                  "slow_down: scenario s over which the thrust ramps to zero")
       ->capture_default_str();
@@ -588,6 +592,10 @@ int run_follower(int argc, char** argv) {
                                     inbox.newest_leader, inbox.previous_leader, *inbox.own,
                                     inbox.previous_own, modes.safe_after_s);
           follower::add_reported_rates(*assembly.measurements, inbox.newest_leader, *inbox.own);
+          if (machine.mode() == ais::CoordinationMode::kSafe) {
+            follower::hold_last_course(*assembly.measurements, now_unix_ns, inbox.newest_leader,
+                                       inbox.previous_leader, modes.safe_after_s);
+          }
         }
         newest_leader = inbox.newest_leader;
         previous_leader = inbox.previous_leader;
@@ -705,6 +713,9 @@ int run_follower(int argc, char** argv) {
           away.distance_m = modes.break_away_distance_m > 0.0 ? modes.break_away_distance_m
                                                               : 3.0 * away.distance_m;
           try {
+            // Glide out (dynamic synchronization from the actual offset), not a step of the
+            // reference by 2 d: applied at the next step, on the leader's last course.
+            law->front_end().restart_sync_from_actual(control::DynamicSyncParams{});
             law->set_reference(away);
             spdlog::warn("break away t_s={:.3f} distance_m={} (station kept for the rejoin)", t_s,
                          away.distance_m);

@@ -69,7 +69,8 @@ alongside_add_gtest(unrep_fleet_test
   SOURCES unrep_fleet_test.cc
   LIBS alongside::sim alongside::config nlohmann_json::nlohmann_json
   LABELS integration
-  RESOURCE_LOCK alongside_whole_fleet)
+  RESOURCE_LOCK alongside_whole_fleet
+  RUN_SERIAL)
 target_compile_definitions(unrep_fleet_test PRIVATE
   ALONGSIDE_LEADER_BIN="$<TARGET_FILE:alongside-leader>"
   ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"

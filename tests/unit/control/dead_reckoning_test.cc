@@ -78,6 +78,22 @@ TEST(ExtrapolatedLeaderPoseTest, SingleReportNeedsAGroundVelocity) {
   EXPECT_FALSE(extrapolated_leader_pose(s, std::nullopt, 15 * kS + 1));
 }
 
+TEST(LeaderPoseOnLastCourseTest, ContinuesTheDeadReckoningAndStopsTurningAtTheHorizon) {
+  PoseSample s = sample(0, {0, 0, 0.5});
+  s.ground_velocity_n = Eigen::Vector2d(0.2, 0.0);
+  s.rate_of_turn_radps = 0.01;
+  // Within the horizon: the dead reckoning itself.
+  expect_near(leader_pose_on_last_course(s, std::nullopt, 2 * kS, 3.0),
+              leader_pose_at(s, std::nullopt, 2 * kS), "inside");
+  // Beyond: the position on along the ground velocity, the heading held at the horizon's.
+  expect_near(leader_pose_on_last_course(s, std::nullopt, 10 * kS, 3.0), {2.0, 0.0, 0.53},
+              "beyond");
+  // Continuous at the horizon.
+  const Eigen::Vector3d before = leader_pose_on_last_course(s, std::nullopt, 3 * kS - 1, 3.0);
+  const Eigen::Vector3d after = leader_pose_on_last_course(s, std::nullopt, 3 * kS + 1, 3.0);
+  EXPECT_LT((after - before).norm(), 1e-6);
+}
+
 TEST(OwnPoseAtTest, MeasuredVelocityElseDifferenceNeverBackwards) {
   PoseSample s = sample(1 * kS, {1, 1, 6.2});
   const PoseSample p = sample(0, {0, 0, 6.1});

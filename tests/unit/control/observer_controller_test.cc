@@ -201,6 +201,37 @@ TEST(FrontEnd, ReentryGlideReachesTheStationAndSwitchesItselfOff) {
   EXPECT_LT((*last.x_r_n - Eigen::Vector3d(0.0, 1.0, 0.0)).norm(), 1e-12);
 }
 
+TEST(FrontEnd, ReentryGlideTurnsWithTheLeaderAndNeverCutsAcrossIt) {
+  // The leader turns to port at 0.05 rad/s at 0.2 m/s; the follower starts 3.4 m behind
+  // its station 1 m abeam to starboard. In the leader's frame the shaped reference runs
+  // straight up the starboard side; held in NED it would swing across the leader (measured
+  // without the leader frame: to port of it).
+  MeasurementFrontEnd fe(ReferenceOffset{1.0, kPi / 2, 0.0});
+  fe.restart_sync_from_actual(DynamicSyncParams{});
+  const double r = -0.05, u = 0.2;
+  auto leader_at = [&](double t) {
+    const double psi = r * t;  // a circle of radius u / r = 4 m
+    return Eigen::Vector3d((u / r) * std::sin(psi), (u / r) * (1.0 - std::cos(psi)), psi);
+  };
+  double min_across = 1e9;
+  Eigen::Vector3d x = leader_at(0.0) + Eigen::Vector3d(-3.4, 1.0, 0.0);
+  for (int k = 0; k < 6000; ++k) {
+    const double t = 0.01 * k;
+    CoordinationMeasurements m;
+    m.t_s = t;
+    m.leader_eta_n = leader_at(t);
+    m.follower_eta_n = x;
+    const MeasurementFrontEnd::Processed p = fe.process(m, 0.01, false);
+    ASSERT_TRUE(p.x_r_n);
+    // The shaped reference in the leader's frame: its across (starboard) coordinate.
+    const Eigen::Vector3d d = *p.x_r_n - *m.leader_eta_n;
+    const double c = std::cos(m.leader_eta_n->z()), s = std::sin(m.leader_eta_n->z());
+    min_across = std::min(min_across, -s * d.x() + c * d.y());
+    x = *p.x_r_n;  // a follower on the shaped reference
+  }
+  EXPECT_GT(min_across, 0.95) << "the glide came within " << min_across << " m across";
+}
+
 INSTANTIATE_TEST_SUITE_P(ObserverController, BothFeedbacks, ::testing::Values(true, false),
                          [](const auto& p) { return p.param ? "State" : "Output"; });
 

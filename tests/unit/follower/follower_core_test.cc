@@ -382,7 +382,8 @@ TEST(BetweenSamples, OwnPoseWithoutVelocityUsesTheTwoNewestFixesAndNeverGoesBack
 
 TEST(ModeMachine, CoastsGoesSafeRejoinsAndSettlesOnTheConfiguredThresholds) {
   using M = ais::CoordinationMode;
-  ModeConfig config;  // coast 1 s, safe 10 s, slow down over 5 s, rejoin ramp 5 s, 0.1 m / 5 s
+  ModeConfig config;  // coast 1 s, safe 10 s, rejoin ramp 5 s, 0.1 m / 5 s
+  config.safe_policy = SafePolicy::kSlowDown;  // over 5 s (the default policy is break_away)
   ModeMachine m(config);
   EXPECT_FALSE(m.step(0.0, false, std::nullopt, std::nullopt).has_value());
   EXPECT_EQ(m.mode(), M::kWaiting);
