@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/model/rotation.h"
+
 namespace alongside::control {
 namespace {
 
@@ -45,7 +47,8 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
         // Keep the shaped reference continuous across the change, then glide (4.80).
         const Eigen::Vector3d jump =
             reference_pose(eta_m, offset_) - reference_pose(eta_m, *pending_);
-        eps_ += leader_frame_eps_ ? to_leader_frame(jump, *psi_m) : jump;
+        eps_ += leader_frame_eps_ ? Eigen::Vector3d(model::rotation_nb(*psi_m).transpose() * jump)
+                                  : jump;
       }
       offset_ = *pending_;
       pending_.reset();
@@ -65,15 +68,10 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
   if (m.leader_eta_n && m.reported.leader_eta_dot_n) {
     const Eigen::Vector3d& v_m = *m.reported.leader_eta_dot_n;
     require_finite(v_m, "reported.leader_eta_dot_n", m.t_s);
-    // d/dt [R(psi) d_b] = psi_dot R(psi) S d_b, S d_b = [-d_y, d_x] (Sec. 2.2.5).
-    const Eigen::Vector3d d_b = offset_.offset_b();
-    const double psi = out.x_r_n->z() - offset_.heading_offset_rad;
-    const double c = std::cos(psi), s = std::sin(psi);
-    const Eigen::Vector2d sd(-d_b.y(), d_b.x());
-    Eigen::Vector3d x_dot_r = v_m;
-    x_dot_r.x() += v_m.z() * (c * sd.x() - s * sd.y());
-    x_dot_r.y() += v_m.z() * (s * sd.x() + c * sd.y());
-    out.x_dot_r_n = x_dot_r;
+    // x_dot_r = x_dot_m + d/dt [R(psi_m) d_b] = x_dot_m + R(psi_m) S(psi_dot_m) d_b (2.49,
+    // Sec. 2.2.5); S d_b has no heading part.
+    out.x_dot_r_n =
+        v_m + model::rotation_nb(*psi_m) * (model::skew_yaw(v_m.z()) * offset_.offset_b());
   }
   if (m.reported.follower_eta_dot_n) {
     require_finite(*m.reported.follower_eta_dot_n, "reported.follower_eta_dot_n", m.t_s);
@@ -83,7 +81,8 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     if (!sync_started_ && out.x_r_n) {
       // Start at the follower's actual offset.
       const Eigen::Vector3d actual = out.x_n - *out.x_r_n;
-      eps_ = leader_frame_eps_ ? to_leader_frame(actual, *psi_m) : actual;
+      eps_ = leader_frame_eps_ ? Eigen::Vector3d(model::rotation_nb(*psi_m).transpose() * actual)
+                               : actual;
       eps_dot_.setZero();
       eps_ddot_.setZero();
       sync_started_ = true;
@@ -91,12 +90,11 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     if (out.x_r_n && leader_frame_eps_) {
       // eps in the leader's body frame: x_r' = x_r + R(psi_m) eps, so the glide turns with the
       // leader; d/dt adds psi_dot R(psi_m) S eps when the leader's rate is reported.
-      *out.x_r_n += from_leader_frame(eps_, *psi_m);
+      const Eigen::Matrix3d rot = model::rotation_nb(*psi_m);
+      *out.x_r_n += rot * eps_;
       if (out.x_dot_r_n) {
         const double r = m.reported.leader_eta_dot_n->z();
-        *out.x_dot_r_n +=
-            from_leader_frame(eps_dot_, *psi_m) +
-            from_leader_frame(Eigen::Vector3d(-r * eps_.y(), r * eps_.x(), 0.0), *psi_m);
+        *out.x_dot_r_n += rot * (eps_dot_ + model::skew_yaw(r) * eps_);
       }
     } else if (out.x_r_n) {
       *out.x_r_n += eps_;
@@ -113,16 +111,6 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     }
   }
   return out;
-}
-
-Eigen::Vector3d MeasurementFrontEnd::to_leader_frame(const Eigen::Vector3d& v_n, double psi) {
-  const double c = std::cos(psi), s = std::sin(psi);
-  return {c * v_n.x() + s * v_n.y(), -s * v_n.x() + c * v_n.y(), v_n.z()};
-}
-
-Eigen::Vector3d MeasurementFrontEnd::from_leader_frame(const Eigen::Vector3d& v_b, double psi) {
-  const double c = std::cos(psi), s = std::sin(psi);
-  return {c * v_b.x() - s * v_b.y(), s * v_b.x() + c * v_b.y(), v_b.z()};
 }
 
 void MeasurementFrontEnd::restart_sync_from_actual(const DynamicSyncParams& params) {

@@ -79,8 +79,6 @@ class MeasurementFrontEnd {
   bool sync_started_ = false;
   bool temporary_sync_ = false;    ///< sync_ enabled by restart_sync_from_actual only
   bool leader_frame_eps_ = false;  ///< eps in the leader's body frame (since a re-entry)
-  static Eigen::Vector3d to_leader_frame(const Eigen::Vector3d& v_n, double psi);
-  static Eigen::Vector3d from_leader_frame(const Eigen::Vector3d& v_b, double psi);
   Eigen::Vector3d eps_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_dot_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_ddot_ = Eigen::Vector3d::Zero();
