@@ -65,6 +65,11 @@ constexpr double kSpikeFactor = 5.0;
 /// for the default 10 s brought the ships to 0.27-0.32 m centre to centre (measured with
 /// slow_down and with break_away), so the UNREP deployment breaks away after 3 s.
 constexpr double kSafeAfterS = 3.0;
+/// The break-away station, m (deploy/fleets/unrep.pbtxt): the leader, unseen, is held on its
+/// last course and speed; on its sine track it weaves +-1 m and turns by up to 0.8 rad in 20 s,
+/// so 3 m (the 3 d default) left 0.6 m between the ships during a long SAFE spell and the glide
+/// back cut across the leader's bow (0.37 m, with its rediscovery taking 23 scenario s).
+constexpr double kBreakAwayM = 5.0;
 
 /// The repository's profiles with the UDP-only participant as `alongside_participant` (the
 /// profile every process creates): the processes have no option for the participant profile.
@@ -137,8 +142,9 @@ class Fleet {
                                       "--min-separation-m", std::to_string(kMinSeparationM)}));
     vessel_ = start("vessel", args(ALONGSIDE_VESSEL_BIN, {}));
     follower_ = start("follower",
-                      args(ALONGSIDE_FOLLOWER_BIN, {"--safe-after-s", std::to_string(kSafeAfterS),
-                                                    "--safe-policy", "break_away"}));
+                      args(ALONGSIDE_FOLLOWER_BIN,
+                           {"--safe-after-s", std::to_string(kSafeAfterS), "--safe-policy",
+                            "break_away", "--break-away-distance-m", std::to_string(kBreakAwayM)}));
     leader_ = start("leader", args(ALONGSIDE_LEADER_BIN, {}));
     stream_ = std::make_unique<Stream>(stream_path_);
   }
@@ -518,7 +524,8 @@ TEST_F(FaultNetns, LeaderLinkCutTwentySecondsGoesSafeBreaksAwayAndRejoins) {
   EXPECT_LT(t_of(*coasting), t_of(*safe));
   EXPECT_GT(t_of(*safe) - t_cut, kSafeAfterS - 1.0);
   EXPECT_LT(t_of(*safe) - t_cut, kSafeAfterS + 2.0);
-  EXPECT_GT(a["follower"]["reference"]["distance_m"].get<double>(), 2.5) << "break-away station";
+  EXPECT_NEAR(a["follower"]["reference"]["distance_m"].get<double>(), kBreakAwayM, 1e-9)
+      << "break-away station";
   EXPECT_GT(b["follower"]["commands_sent"].get<std::uint64_t>(),
             a["follower"]["commands_sent"].get<std::uint64_t>() + 100)
       << "break-away needs commands";
