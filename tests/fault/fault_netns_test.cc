@@ -36,6 +36,7 @@
 #include "common/sim/scenario_setup.h"
 #include "common/sim/simulation.h"
 #include "services/leader/leader_core.h"
+#include "tests/common/fleet_args.h"
 #include "tests/common/monitor_stream.h"
 #include "tests/common/test_domain.h"
 #include "tests/fault/netns_harness.h"
@@ -118,23 +119,9 @@ class Fleet {
     stream_path_ = dir_ / "monitor.jsonl";
     for (const char* h : {"leader", "vessel", "follower", "monitor"}) net_->add_host(h);
     const std::filesystem::path profiles = write_udp_profiles(dir_);
-    epoch_ns_ =
-        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-            .count() +
-        3'000'000'000;
-    const std::vector<std::string> common = {
-        "--config",        kScenario,
-        "--domain",        std::to_string(testing::test_domain()),
-        "--profiles",      profiles.string(),
-        "--time-scale",    "10",
-        "--epoch-unix-ns", std::to_string(epoch_ns_),
-        "--duration-s",    "0"};
-    auto args = [&common](const char* bin, std::vector<std::string> extra) {
-      std::vector<std::string> a{bin};
-      a.insert(a.end(), common.begin(), common.end());
-      a.insert(a.end(), extra.begin(), extra.end());
-      return a;
-    };
+    const testing::FleetArgs args(kScenario, testing::test_domain(), profiles.string(), kTimeScale,
+                                  testing::epoch_ahead_ns(3.0));
+    epoch_ns_ = args.epoch_unix_ns();
     monitor_ = start("monitor", args(ALONGSIDE_MONITOR_BIN,
                                      {"--status-out", stream_path_.string(), "--steady-from-s",
                                       std::to_string(steady_from_s), "--status-period-s",

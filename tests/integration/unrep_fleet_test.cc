@@ -30,6 +30,7 @@
 #include "common/config/scenario_loader.h"
 #include "common/sim/scenario_setup.h"
 #include "common/sim/simulation.h"
+#include "tests/common/fleet_args.h"
 #include "tests/common/test_domain.h"
 #include "tests/integration/process.h"
 
@@ -101,23 +102,8 @@ TEST(UnrepFleet, FourProcessesConvergeLikeTheSimulatorRejectNothingAndStopOnSigt
   // ---- the fleet -----------------------------------------------------------------------------
   const std::filesystem::path dir = scratch("fleet");
   const std::filesystem::path stream = dir / "monitor.jsonl";
-  const std::int64_t epoch_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                    std::chrono::system_clock::now().time_since_epoch())
-                                    .count() +
-                                3'000'000'000;
-  const std::vector<std::string> common = {
-      "--config",        kScenario,
-      "--domain",        std::to_string(testing::test_domain()),
-      "--profiles",      ALONGSIDE_PROFILES_FILE,
-      "--time-scale",    "10",
-      "--epoch-unix-ns", std::to_string(epoch_ns),
-      "--duration-s",    "0"};
-  auto args = [&common](const char* bin, std::vector<std::string> extra) {
-    std::vector<std::string> a{bin};
-    a.insert(a.end(), common.begin(), common.end());
-    a.insert(a.end(), extra.begin(), extra.end());
-    return a;
-  };
+  const testing::FleetArgs args(kScenario, testing::test_domain(), ALONGSIDE_PROFILES_FILE,
+                                kTimeScale, testing::epoch_ahead_ns(3.0));
   testing::Process monitor(
       args(ALONGSIDE_MONITOR_BIN, {"--status-out", stream.string(), "--steady-from-s",
                                    std::to_string(kSteadyFromS), "--display", "off"}),

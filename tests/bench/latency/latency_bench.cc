@@ -54,6 +54,7 @@
 
 #include "common/dds/runtime.h"
 #include "tests/bench/latency/percentile.h"
+#include "tests/common/fleet_args.h"
 #include "tests/common/test_domain.h"
 #include "tests/integration/process.h"
 
@@ -210,22 +211,9 @@ RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const 
   const double wall_rate_hz = o.report_rate_hz * o.time_scale;
   const double run_wall_s = static_cast<double>(want) / wall_rate_hz;
   const double duration_s = (run_wall_s + kSlackS) * o.time_scale;  // scenario seconds
-  const auto epoch_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                            std::chrono::system_clock::now().time_since_epoch())
-                            .count() +
-                        static_cast<std::int64_t>(kEpochLeadS * 1e9);
   const fs::path log = dir / "pipeline_latency.csv";
-  const std::vector<std::string> common{
-      "--domain",        std::to_string(domain),   "--profiles",
-      o.profiles,        "--time-scale",           std::to_string(o.time_scale),
-      "--epoch-unix-ns", std::to_string(epoch_ns), "--config",
-      kScenario,         "--duration-s",           std::to_string(duration_s)};
-  auto args = [&common](const std::string& binary, std::vector<std::string> extra) {
-    std::vector<std::string> a{binary};
-    a.insert(a.end(), common.begin(), common.end());
-    a.insert(a.end(), extra.begin(), extra.end());
-    return a;
-  };
+  const testing::FleetArgs args(kScenario, domain, o.profiles, o.time_scale,
+                                testing::epoch_ahead_ns(kEpochLeadS), duration_s);
   spdlog::info("pipeline: {} samples (+{} warm-up) at {} Hz scenario ({} Hz wall), ~{:.0f} s",
                o.samples, o.warmup, o.report_rate_hz, wall_rate_hz, kEpochLeadS + run_wall_s);
   std::vector<Child> children;
