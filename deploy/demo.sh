@@ -6,7 +6,9 @@
 #     ship on the sine track), alongside-vessel (supply vessel 1 m abeam to starboard),
 #     alongside-follower (observer-controller, output feedback: scenario t3.3) and
 #     alongside-monitor (its live summary on this terminal) on Fast DDS, ten times faster than
-#     real time for 300 scenario s (about 30 s), and prints where each process's log is.
+#     real time for 300 scenario s (about 30 s), and prints where each process's log is; the
+#     monitor serves the fleet console on http://127.0.0.1:8080/ meanwhile (the operator token
+#     is printed; ALONGSIDE_DEMO_HTTP_PORT picks another port).
 # Ctrl-C stops the fleet cleanly. Extra arguments go to alongside-fleet (e.g. --log-dir DIR).
 # ALONGSIDE_DEMO_DOMAIN picks the DDS domain (default 0, the deployment's).
 set -euo pipefail
@@ -29,8 +31,19 @@ echo "figures:     $out/plots/ (xy, errors, estimation, thrust; .png and .svg)"
 echo
 
 echo "== the fleet on Fast DDS: deploy/fleets/unrep.pbtxt (t3.3, time scale 10, 300 s) =="
+# The fleet console (issue 6, docs/console.md): alongside-monitor serves it on
+# http://127.0.0.1:8080/ (ALONGSIDE_DEMO_HTTP_PORT) while the fleet runs; a fresh operator
+# token for this run, through the environment (never on a command line).
+export ALONGSIDE_OPERATOR_TOKEN="${ALONGSIDE_OPERATOR_TOKEN:-$(head -c 18 /dev/urandom | base64 | tr '+/' '-_')}"
+echo "console: http://127.0.0.1:${ALONGSIDE_DEMO_HTTP_PORT:-8080}/   operator token: $ALONGSIDE_OPERATOR_TOKEN"
 fleet_args=(--log-dir "$out/fleet-logs")
 if [[ -n "${ALONGSIDE_DEMO_DOMAIN:-}" ]]; then fleet_args+=(--domain "$ALONGSIDE_DEMO_DOMAIN"); fi
-"$build/services/fleet/alongside-fleet" "$root/deploy/fleets/unrep.pbtxt" "${fleet_args[@]}" "$@"
+deployment="$root/deploy/fleets/unrep.pbtxt"
+if [[ -n "${ALONGSIDE_DEMO_HTTP_PORT:-}" ]]; then  # another port: a copy of the deployment
+  deployment="$out/unrep.pbtxt"
+  sed "s|\"--min-separation-m\", \"0.5\"|&, \"--http-port\", \"$ALONGSIDE_DEMO_HTTP_PORT\"|" \
+    "$root/deploy/fleets/unrep.pbtxt" | sed "s|\.\./qos/|$root/deploy/qos/|" > "$deployment"
+fi
+"$build/services/fleet/alongside-fleet" "$deployment" "${fleet_args[@]}" "$@"
 echo
 echo "fleet logs: $out/fleet-logs/ (one file per process, and fleet.log)"

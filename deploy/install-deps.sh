@@ -11,13 +11,23 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   # middleware (Fast DDS 2.9), used by the services
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # the fleet console's HTTP + Server-Sent Events server in alongside-monitor (cpp-httplib 0.11)
+  libcpp-httplib-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # figures
   gnuplot-nox
   # the network-level fault harness (tests/fault: network namespaces, veth, nftables)
   iproute2 nftables
+  # the fleet console's browser tests and load measurement (tests/browser, tests/bench), headless
+  chromium
 )
+# node and npm (the console's front-end libraries and the browser tests' playwright-core come
+# from npm at build time): Debian's, unless an npm is on PATH already (a NodeSource or nvm
+# install, which Debian's packages would conflict with).
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

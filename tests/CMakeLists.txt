@@ -28,6 +28,17 @@ add_subdirectory(unit)
 add_subdirectory(scenario)
 add_subdirectory(integration)
 add_subdirectory(fault)
+add_subdirectory(browser)
 if(ALONGSIDE_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+# The console page's unit conversions and geodesy (services/monitor/web/units.js), in Node:
+# 'not available' as n/a, knots, compass bearings, lat/lon <-> local NED against GeographicLib.
+find_program(ALONGSIDE_NODE node)
+if(ALONGSIDE_NODE)
+  add_test(NAME ConsoleUnits
+           COMMAND ${ALONGSIDE_NODE} --test
+                   ${PROJECT_SOURCE_DIR}/services/monitor/web/test/units.test.mjs)
+  set_tests_properties(ConsoleUnits PROPERTIES LABELS unit TIMEOUT 60)
 endif()

@@ -134,6 +134,14 @@ enum class CoordinationMode : std::uint32_t {
   kReentering = 5,    ///< reports back: smooth re-entry
 };
 
+/// What a StationSetpoint asks (issue 6: the console's operator commands).
+enum class StationAction : std::uint32_t {
+  kSetStation = 0,    ///< move to (d, gamma, alpha) through dynamic synchronization
+  kSwitchScheme = 1,  ///< run `scheme` from now on (bumpless); the station fields are ignored
+  kApproach = 2,      ///< glide in to the kept station (or to d, gamma, alpha if none is kept)
+  kBreakAway = 3,     ///< glide out to the break-away distance; the station is kept
+};
+
 /// Operator -> follower. Reference vehicle (thesis Sec. 2.2.5, App. B):
 ///   x_r = x_m + R(psi_m) [d cos(gamma), d sin(gamma), 0],  psi_r = psi_m + alpha.
 struct StationSetpoint {
@@ -146,6 +154,7 @@ struct StationSetpoint {
   double heading_offset_rad = 0.0;  ///< alpha in [-pi, pi]
   Scheme scheme = Scheme::kUnspecified;
   Feedback feedback = Feedback::kUnspecified;
+  StationAction action = StationAction::kSetStation;
 
   bool operator==(const StationSetpoint&) const = default;
 };
@@ -192,6 +201,15 @@ struct CoordinationStatus {
   bool saturated_y = false;
   bool saturated_z = false;
   double saturation_fraction = 0.0;  ///< [0, 1]
+  /// The follower's estimate of the leader's pose at source_time_ns (WGS84); the three values
+  /// are meaningful only when leader_estimate_valid (then 91 / 181 / 0 otherwise).
+  bool leader_estimate_valid = false;
+  double leader_estimate_latitude_deg = 91.0;    ///< [-90, 90]
+  double leader_estimate_longitude_deg = 181.0;  ///< [-180, 180]
+  double leader_estimate_heading_rad = 0.0;      ///< [0, 2 pi) from true north
+  /// The station in force is the break-away station (SAFE policy or an operator's
+  /// kBreakAway); the kept station returns at the next approach or rejoin.
+  bool broken_away = false;
 
   bool operator==(const CoordinationStatus&) const = default;
 };

@@ -311,6 +311,15 @@ Validation validate(const StationSetpoint& s) {
                           "0 (unspecified), 1 (state) or 2 (output)")) {
     return *e;
   }
+  if (auto e = check_enum("StationSetpoint.action", s.action, StationAction::kBreakAway,
+                          "0 (set station), 1 (switch scheme), 2 (approach) or 3 (break away)")) {
+    return *e;
+  }
+  if (s.action == StationAction::kSwitchScheme && s.scheme == Scheme::kUnspecified) {
+    return FieldError{"StationSetpoint.scheme", 0.0,
+                      "1 (observer-controller) or 2 (virtual vehicle) with action 1 (switch "
+                      "scheme)"};
+  }
   return Valid{};
 }
 
@@ -368,6 +377,20 @@ Validation validate(const CoordinationStatus& s) {
   if (auto e = check_closed("CoordinationStatus.saturation_fraction", s.saturation_fraction, 0.0,
                             1.0, "[0, 1]")) {
     return *e;
+  }
+  if (s.leader_estimate_valid) {
+    if (auto e = check_closed("CoordinationStatus.leader_estimate_latitude_deg",
+                              s.leader_estimate_latitude_deg, -90.0, 90.0, "[-90, 90] deg")) {
+      return *e;
+    }
+    if (auto e = check_closed("CoordinationStatus.leader_estimate_longitude_deg",
+                              s.leader_estimate_longitude_deg, -180.0, 180.0, "[-180, 180] deg")) {
+      return *e;
+    }
+    if (auto e = check_closed("CoordinationStatus.leader_estimate_heading_rad",
+                              s.leader_estimate_heading_rad, 0.0, 2.0 * kPi, "[0, 2 pi] rad")) {
+      return *e;
+    }
   }
   // The counts (reports_*, own_states_*, setpoints_*, commands_*, the QoS event counts
   // reports_deadline_missed, reports_dds_lost, own_states_deadline_missed,

@@ -77,6 +77,7 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
     require_finite(*m.reported.follower_eta_dot_n, "reported.follower_eta_dot_n", m.t_s);
   }
 
+  last_sync_offset_n_.setZero();
   if (sync_) {
     if (!sync_started_ && out.x_r_n) {
       // Start at the follower's actual offset.
@@ -100,8 +101,16 @@ MeasurementFrontEnd::Processed MeasurementFrontEnd::process(const CoordinationMe
       *out.x_r_n += eps_;
       if (out.x_dot_r_n) *out.x_dot_r_n += eps_dot_;
     }
-    if (sync_started_) advance_sync(dt_s);
-    if (temporary_sync_ && sync_started_ && eps_.norm() < 1e-4 && eps_dot_.norm() < 1e-5) {
+    if (sync_started_) {
+      // The shaping this step's reference carries (before eps advances to the next step).
+      last_sync_offset_n_ = eps_;
+      if (leader_frame_eps_ && (psi_m || leader_heading_.initialised())) {
+        last_sync_offset_n_ = model::rotation_nb(psi_m.value_or(leader_heading_.last_rad())) * eps_;
+      }
+      advance_sync(dt_s);
+    }
+    if (temporary_sync_ && sync_started_ && !pending_ && eps_.norm() < 1e-4 &&
+        eps_dot_.norm() < 1e-5) {
       sync_.reset();  // the re-entry glide is over: the configured (unshaped) reference again
       temporary_sync_ = false;
       sync_started_ = false;
@@ -120,6 +129,28 @@ void MeasurementFrontEnd::restart_sync_from_actual(const DynamicSyncParams& para
     temporary_sync_ = true;
   }
   sync_started_ = false;  // eps restarts at the actual offset at the next leader report
+}
+
+void MeasurementFrontEnd::glide_to(const ReferenceOffset& offset, const DynamicSyncParams& params) {
+  MeasurementFrontEnd check(offset_);
+  check.enable_dynamic_sync(params);  // throws before anything changed
+  set_reference(offset);              // throws before anything changed
+  if (!leader_heading_.initialised() || (sync_ && !sync_started_)) {
+    // No reference yet, or a restart pending: the glide starts at the actual offset.
+    restart_sync_from_actual(params);
+    return;
+  }
+  if (!sync_) {
+    // Shaping from here: eps = 0 in the leader's frame, started, so that the pending offset's
+    // jump x_r(old) - x_r(new) goes into eps at the next step with a leader report.
+    sync_ = params;
+    temporary_sync_ = true;
+    leader_frame_eps_ = true;
+    sync_started_ = true;
+    eps_.setZero();
+    eps_dot_.setZero();
+    eps_ddot_.setZero();
+  }
 }
 
 void MeasurementFrontEnd::set_reference(const ReferenceOffset& offset) {

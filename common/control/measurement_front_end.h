@@ -51,8 +51,14 @@ class MeasurementFrontEnd {
   /// @throws std::invalid_argument unless lambda > 0 and every Omega > 0.
   void enable_dynamic_sync(const DynamicSyncParams& params);
   bool dynamic_sync_enabled() const { return sync_.has_value(); }
-  /// The shaping offset eps (NED), zero without dynamic synchronization.
+  /// The shaping offset eps, zero without dynamic synchronization: NED, or the leader's body
+  /// frame once a re-entry glide started (restart_sync_from_actual); see last_sync_offset_n().
   const Eigen::Vector3d& sync_offset_n() const { return eps_; }
+  /// The shaping the last process() applied, NED: x_r' - x_r of that step (eps, or
+  /// R(psi_m) eps in the leader's frame, psi_m the leader's newest heading when the step had no
+  /// report); zero without dynamic synchronization or before the glide started. What takes an
+  /// estimate of the shaped reference back to the station (the follower's leader estimate).
+  const Eigen::Vector3d& last_sync_offset_n() const { return last_sync_offset_n_; }
   /// Re-entry: from the next step with a leader report, eps starts again at the follower's
   /// actual offset x - x_r (its rates at zero) and glides to zero by (4.80). From then on eps is
   /// kept in the leader's body frame (x_r' = x_r + R(psi_m) eps), so the glide turns with the
@@ -62,6 +68,20 @@ class MeasurementFrontEnd {
   /// |d(eps)/dt| < 0.01 mm/s the shaping is switched off again (a step of under 0.1 mm).
   /// @throws std::invalid_argument unless lambda > 0 and every Omega > 0.
   void restart_sync_from_actual(const DynamicSyncParams& params);
+  /// An operator's change of the offset (d, gamma, alpha) by dynamic synchronization (Sec. 4.5),
+  /// never a step of the reference: from the next step with a leader report, eps takes up
+  /// x_r(old) - x_r(new) so the shaped reference x_r' is continuous, with its rates (a glide
+  /// under way goes on from where it is), and glides to the new station by (4.80). Without
+  /// dynamic synchronization enabled, `params` are used for this glide only (eps in the
+  /// leader's frame, switched off at its end as restart_sync_from_actual's). Before the first
+  /// leader report, or while a restart_sync_from_actual is pending: the glide starts at the
+  /// follower's actual offset (restart_sync_from_actual). In formation the shaped reference
+  /// and the actual offset differ by the tracking error e; starting at the actual offset would
+  /// step e to 0, and an observer with innovation gain L2 turns that into a thrust step of
+  /// about M* L2 |e| (measured 16 N at |e| = 16 mm on t5.1's gains, thrust limits 2 N).
+  /// @throws std::invalid_argument as set_reference, or unless lambda > 0 and every Omega > 0
+  ///         (nothing changed then).
+  void glide_to(const ReferenceOffset& offset, const DynamicSyncParams& params);
   /// Whether a re-entry glide (restart_sync_from_actual) is under way.
   bool reentry_glide_active() const { return sync_started_ && temporary_sync_; }
 
@@ -82,6 +102,7 @@ class MeasurementFrontEnd {
   Eigen::Vector3d eps_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_dot_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d eps_ddot_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_sync_offset_n_ = Eigen::Vector3d::Zero();
   model::AngleUnwrapper leader_heading_;
   model::AngleUnwrapper follower_heading_;
 };

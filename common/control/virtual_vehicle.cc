@@ -29,6 +29,9 @@ CoordinationCommand VirtualVehicle::step(const CoordinationMeasurements& m, doub
   }
   if (restart_ && in.x_r_n) {
     core_.set_x_v(in.x_n);
+    std::optional<Eigen::Vector3d> v = in.x_dot_r_n;
+    if (!v) v = m.follower_eta_dot_n ? m.follower_eta_dot_n : m.reported.follower_eta_dot_n;
+    if (v) core_.set_velocity_on_reference(*v);
     restart_ = false;
   }
   const VirtualVehicleCore<3>::Output o = core_.step(in.x_r_n, in.x_n, in.x_dot_n, dt_s);

@@ -214,6 +214,10 @@ class VirtualVehicleCore {
   const Vector& z() const { return z_; }
   /// Moves the virtual vehicle (used to start it a whole turn away from a compass angle).
   void set_x_v(const Vector& x_v) { x_v_ = x_v; }
+  /// Sets the integral state so that the virtual vehicle moves at x_dot_v while it is on the
+  /// reference (e_v = 0): z = -L2^-1 x_dot_v by (4.6); its steady state on a reference moving
+  /// at x_dot_v.
+  void set_velocity_on_reference(const Vector& x_dot_v) { z_ = -g_.l2.ldlt().solve(x_dot_v); }
 
  private:
   std::shared_ptr<const model::EulerLagrangeModel<N>> model_;
@@ -249,7 +253,14 @@ class VirtualVehicle final : public CoordinationLaw {
  protected:
   /// Restart from the measurements: at the next step with a leader report the virtual vehicle
   /// is put at the measured follower pose, x_v = x (= the shaped reference x_r + eps at the
-  /// start of the re-entry glide); its integral and filter states are kept.
+  /// start of the re-entry glide), moving with the reported reference velocity
+  /// (MeasurementFrontEnd::Processed::x_dot_r_n, else the measured follower velocity
+  /// m.follower_eta_dot_n or m.reported.follower_eta_dot_n): its integral state is set to
+  /// z = -L2^-1 x_dot_r (VirtualVehicleCore::set_velocity_on_reference), as the
+  /// observer-controller's restart starts its leader velocity estimate at the reported one;
+  /// with neither, z is kept. The output-feedback filter state is kept. (A freshly built
+  /// virtual vehicle has z = 0: at rest, so without this a scheme switch or a join under way
+  /// started it standing still, a 16 N thrust step on t5.2.)
   void restart_estimator() override { restart_ = true; }
 
  private:

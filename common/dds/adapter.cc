@@ -198,6 +198,7 @@ ais::StationSetpoint to_plain(const StationSetpoint& msg) {
   p.heading_offset_rad = msg.heading_offset_rad();
   p.scheme = cast_enum<ais::Scheme>(msg.scheme());
   p.feedback = cast_enum<ais::Feedback>(msg.feedback());
+  p.action = cast_enum<ais::StationAction>(msg.action());
   return p;
 }
 
@@ -212,6 +213,7 @@ StationSetpoint to_dds(const ais::StationSetpoint& msg) {
   m.heading_offset_rad(msg.heading_offset_rad);
   m.scheme(cast_enum<Scheme>(msg.scheme));
   m.feedback(cast_enum<Feedback>(msg.feedback));
+  m.action(cast_enum<StationAction>(msg.action));
   return m;
 }
 
@@ -255,6 +257,11 @@ ais::CoordinationStatus to_plain(const CoordinationStatus& msg) {
   p.saturated_y = msg.saturated_y();
   p.saturated_z = msg.saturated_z();
   p.saturation_fraction = msg.saturation_fraction();
+  p.leader_estimate_valid = msg.leader_estimate_valid();
+  p.leader_estimate_latitude_deg = msg.leader_estimate_latitude_deg();
+  p.leader_estimate_longitude_deg = msg.leader_estimate_longitude_deg();
+  p.leader_estimate_heading_rad = msg.leader_estimate_heading_rad();
+  p.broken_away = msg.broken_away();
   return p;
 }
 
@@ -298,6 +305,11 @@ CoordinationStatus to_dds(const ais::CoordinationStatus& msg) {
   m.saturated_y(msg.saturated_y);
   m.saturated_z(msg.saturated_z);
   m.saturation_fraction(msg.saturation_fraction);
+  m.leader_estimate_valid(msg.leader_estimate_valid);
+  m.leader_estimate_latitude_deg(msg.leader_estimate_latitude_deg);
+  m.leader_estimate_longitude_deg(msg.leader_estimate_longitude_deg);
+  m.leader_estimate_heading_rad(msg.leader_estimate_heading_rad);
+  m.broken_away(msg.broken_away);
   return m;
 }
 

@@ -25,6 +25,8 @@ VesselParameters cybership_ii() {
                  .n_v_r = -0.080,
                  .n_r_r = 0.75};
   p.thrust_limits = {.surge_n = 2.0, .sway_n = 1.5, .yaw_nm = 1.5};
+  p.length_m = 1.255;  // App. E.2.1 (1.3 m rounded); coordination.md sec. 1
+  p.beam_m = 0.29;     // not in the thesis (vessel.h)
   return p;
 }
 
@@ -36,6 +38,8 @@ VesselParameters cybership_iii() {
   p.nonlinear = {};
   // Not given in the thesis; generous limits for the larger model.
   p.thrust_limits = {.surge_n = 10.0, .sway_n = 10.0, .yaw_nm = 10.0};
+  p.length_m = 2.27;  // App. E.2.2
+  p.beam_m = 0.4;     // not in the thesis: an estimate (vessel.h)
   return p;
 }
 

@@ -44,6 +44,13 @@ struct VesselParameters {
   NonlinearDamping nonlinear;
   /// Actuator limits of the real ship.
   ThrustLimits thrust_limits;
+  /// Hull size of the model, m (the console draws the ships to scale). Length overall: thesis
+  /// App. E.2.1 / E.2.2 (Cybership II "length 1.3 m", given as 1.255 m in the spec's
+  /// transcription, coordination.md sec. 1; Cybership III "overall length 2.27 m"). The thesis
+  /// gives no beam: Cybership II's 0.29 m is its published main particular (used in
+  /// docs/fault_harness.md), Cybership III's 0.4 m an estimate (L/B ~ 5.7, as Cybership II's).
+  double length_m = 0.0;
+  double beam_m = 0.0;
 };
 
 /// Cybership II, 1:70 supply-vessel model (App. E.3.1): 1.255 m, 23.8 kg.

@@ -21,6 +21,11 @@
     static_voyage_data_*   StaticVoyageData (leader, on change): RELIABLE, TRANSIENT_LOCAL,
                            KEEP_LAST 1 (late joiners get the latest per ship)
     station_setpoint_*     StationSetpoint (operator -> follower): same as static_voyage_data
+    ais_traffic_writer     PositionReport of AIS traffic (issue 6): as position_report_writer
+                           but deadline 10 s, which the follower's reader (200 ms) does not match
+    fleet_position_report_reader  PositionReport of every ship, for the monitor: deadline 10 s
+  PositionReport and StaticVoyageData profiles keep one instance per MMSI, up to 20000 ships
+  (resourceLimitsQos; Fast DDS's default is 10).
 
   Fast DDS traps kept in mind (shared/spec/fastdds-notes.md): a deadline must be set on both
   ends or they do not match (a writer with the default infinite deadline does not match a reader
@@ -75,6 +80,16 @@
     <data_writer profile_name="position_report_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
@@ -93,11 +108,82 @@
     <data_reader profile_name="position_report_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+        <lifespan><duration><sec>1</sec><nanosec>0</nanosec></duration></lifespan>
+      </qos>
+    </data_reader>
+
+    <!-- PositionReport of AIS traffic (alongside-traffic; an AIS gateway): every ship on the
+         topic at AIS rates, so the offered deadline is 10 s (AIS reports every 2-10 s under
+         way), not the fleet's 200 ms. That is on purpose incompatible with the follower's
+         position_report_reader (requested 200 ms): a follower never receives traffic, and a
+         200 ms deadline per traffic instance (thousands of misses per second) costs nothing. -->
+    <data_writer profile_name="ais_traffic_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>10</sec><nanosec>0</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
+        <lifespan><duration><sec>1</sec><nanosec>0</nanosec></duration></lifespan>
+      </qos>
+    </data_writer>
+
+    <!-- PositionReport of every ship, for the monitor (fleet list, console): requests 10 s, so
+         it matches the fleet's writers (offered 200 ms) and the traffic's (offered 10 s); its
+         deadline_missed counts a ship silent for 10 s, not every traffic report interval. -->
+    <data_reader profile_name="fleet_position_report_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>10</sec><nanosec>0</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
@@ -201,6 +287,16 @@
     <data_writer profile_name="static_voyage_data_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -212,6 +308,16 @@
     <data_reader profile_name="static_voyage_data_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI: AIS traffic (issue 6) puts thousands of ships on the
+               topic; Fast DDS's default of 10 instances would make a writer fail from the 11th
+               ship and a reader drop every ship after the first 10 it heard (perhaps the
+               leader). 20000 as the monitor's max_vessels; memory grows on demand. -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

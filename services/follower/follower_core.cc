@@ -54,6 +54,8 @@ std::string_view reject_name(Reject reason) {
       return "outlier";
     case Reject::kOtherVessel:
       return "other_vessel";
+    case Reject::kTraffic:
+      return "traffic";
   }
   return "unknown";
 }
@@ -62,7 +64,9 @@ std::uint64_t StreamCounts::errors() const {
   std::uint64_t n = 0;
   for (std::size_t i = 0; i < kRejectCount; ++i) {
     const auto r = static_cast<Reject>(i);
-    if (r != Reject::kOwnVessel && r != Reject::kOtherVessel) n += rejected[i];
+    if (r != Reject::kOwnVessel && r != Reject::kOtherVessel && r != Reject::kTraffic) {
+      n += rejected[i];
+    }
   }
   return n;
 }
@@ -115,13 +119,10 @@ bool SampleGate::plausible(const LeaderFix& from, const LeaderFix& fix) const {
 
 Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report,
                                       std::optional<std::int64_t> now_unix_ns) {
+  if (report.mmsi == ids_.vessel_mmsi) return reject<LeaderFix>(leader_, Reject::kOwnVessel);
+  if (report.mmsi != ids_.leader_mmsi) return reject<LeaderFix>(leader_, Reject::kTraffic);
   const ais::Result<ais::PositionFix> fix = ais::decode(report);
   if (!fix) return reject<LeaderFix>(leader_, Reject::kInvalid, fix.error().message());
-  if (report.mmsi == ids_.vessel_mmsi) return reject<LeaderFix>(leader_, Reject::kOwnVessel);
-  if (report.mmsi != ids_.leader_mmsi) {
-    return reject<LeaderFix>(leader_, Reject::kUnexpectedMmsi,
-                             "mmsi " + std::to_string(report.mmsi));
-  }
   LeaderFix out;
   if (const auto r = pose_of(fix.value(), frame_, out.eta_n)) return reject<LeaderFix>(leader_, *r);
   const ais::PositionFix& f = fix.value();
@@ -559,6 +560,328 @@ ais::Feedback to_ais(sim::Feedback f) {
   return f == sim::Feedback::kState ? ais::Feedback::kState : ais::Feedback::kOutput;
 }
 
+std::string_view scheme_name(sim::Scheme s) {
+  return s == sim::Scheme::kObserverController ? "observer_controller" : "virtual_vehicle";
+}
+
+Eigen::Vector3d leader_pose_estimate(sim::Scheme scheme, const control::CoordinationEstimates& est,
+                                     const Eigen::Vector3d& sync_offset_n,
+                                     const control::ReferenceOffset& offset) {
+  const Eigen::Vector3d x_r_shaped = scheme == sim::Scheme::kVirtualVehicle
+                                         ? est.x_v_n
+                                         : Eigen::Vector3d(est.x_r_n + est.e_n - est.e_hat_n);
+  const Eigen::Vector3d x_r = x_r_shaped - sync_offset_n;
+  const double psi_m = x_r.z() - offset.heading_offset_rad;
+  const Eigen::Vector3d d_b = offset.offset_b();
+  Eigen::Vector3d x_m;
+  x_m.head<2>() = x_r.head<2>() - model::rotation_nb(psi_m).topLeftCorner<2, 2>() * d_b.head<2>();
+  x_m.z() = psi_m;
+  return x_m;
+}
+
+std::string_view action_name(ais::StationAction a) {
+  switch (a) {
+    case ais::StationAction::kSetStation:
+      return "set_station";
+    case ais::StationAction::kSwitchScheme:
+      return "switch_scheme";
+    case ais::StationAction::kApproach:
+      return "approach";
+    case ais::StationAction::kBreakAway:
+      return "break_away";
+  }
+  return "unknown";
+}
+
+std::string_view break_away_name(BreakAway b) {
+  switch (b) {
+    case BreakAway::kNone:
+      return "none";
+    case BreakAway::kSafePolicy:
+      return "safe_policy";
+    case BreakAway::kOperator:
+      return "operator";
+    case BreakAway::kStandby:
+      return "standby";
+  }
+  return "unknown";
+}
+
+namespace {
+
+std::string station_text(const control::ReferenceOffset& o) {
+  return "distance_m=" + std::to_string(o.distance_m) +
+         " bearing_rad=" + std::to_string(o.bearing_rad) +
+         " heading_offset_rad=" + std::to_string(o.heading_offset_rad);
+}
+
+CommandOutcome applied(std::string detail) { return {true, std::move(detail)}; }
+CommandOutcome refused(std::string detail) { return {false, std::move(detail)}; }
+
+}  // namespace
+
+StationControl::StationControl(sim::SimulationSetup setup, const ModeConfig& modes,
+                               StationOptions options)
+    : setup_(std::move(setup)), modes_(modes), options_(options) {
+  validate(modes_);
+  if (!std::isfinite(options_.switch_ramp_s) || options_.switch_ramp_s < 0.0) {
+    throw std::invalid_argument("switch_ramp_s must be finite and >= 0");
+  }
+  if (const auto& alt = options_.switch_setup) {
+    if (alt->scheme == setup_.scheme || alt->feedback != setup_.feedback) {
+      throw std::invalid_argument(
+          "switch_config " + alt->scenario_id + ": must name the other scheme than " +
+          std::string(scheme_name(setup_.scheme)) + " with the same feedback (" +
+          (setup_.feedback == sim::Feedback::kState ? "state" : "output") + ")");
+    }
+    (void)sim::make_coordination_law(*alt);  // its gains are checked at start, not at a switch
+  }
+  law_ = sim::make_coordination_law(setup_);
+  if (options_.start_standby) {
+    const control::ReferenceOffset away = away_from(setup_.reference);
+    if (!(away.distance_m > setup_.reference.distance_m)) {
+      throw std::invalid_argument(
+          "start_standby: the break-away distance " + std::to_string(away.distance_m) +
+          " m is not beyond the station's " + std::to_string(setup_.reference.distance_m) +
+          " m (set break_away_distance_m)");
+    }
+    kept_ = setup_.reference;
+    glide_to(away);
+    broken_ = BreakAway::kStandby;
+  }
+}
+
+control::ReferenceOffset StationControl::away_from(const control::ReferenceOffset& station) const {
+  control::ReferenceOffset away = station;
+  away.distance_m =
+      modes_.break_away_distance_m > 0.0 ? modes_.break_away_distance_m : 3.0 * station.distance_m;
+  return away;
+}
+
+std::unique_ptr<control::CoordinationLaw> StationControl::build(sim::Scheme scheme) const {
+  sim::SimulationSetup s = setup_;
+  if (const auto& alt = options_.switch_setup; alt && alt->scheme == scheme) {
+    s.gains = alt->gains;
+    s.estimator_initial = alt->estimator_initial;
+    s.acceleration_feedforward = alt->acceleration_feedforward;
+  }
+  s.scheme = scheme;
+  s.reference = station();
+  return sim::make_coordination_law(s);
+}
+
+void StationControl::glide_to(const control::ReferenceOffset& offset) {
+  for (control::CoordinationLaw* law : {law_.get(), outgoing_.get()}) {
+    if (!law) continue;
+    law->front_end().glide_to(offset, control::DynamicSyncParams{});
+  }
+}
+
+std::optional<std::string> StationControl::check_distance(
+    const control::ReferenceOffset& offset) const {
+  if (offset.distance_m < setup_.min_separation_m) {
+    return "distance_m " + std::to_string(offset.distance_m) + " is under the minimum separation " +
+           std::to_string(setup_.min_separation_m) + " m";
+  }
+  return std::nullopt;
+}
+
+CommandOutcome StationControl::apply(const ais::StationSetpoint& sp, ais::CoordinationMode mode) {
+  using A = ais::StationAction;
+  const sim::Scheme target_now = pending_.value_or(setup_.scheme);
+  if (sp.action != A::kSwitchScheme && sp.scheme != ais::Scheme::kUnspecified &&
+      sp.scheme != to_ais(target_now)) {
+    return refused("scheme names another scheme than the running " +
+                   std::string(scheme_name(target_now)) +
+                   " (a scheme change is action switch_scheme)");
+  }
+  if (sp.feedback != ais::Feedback::kUnspecified && sp.feedback != to_ais(setup_.feedback)) {
+    return refused(std::string("feedback cannot change at run time (the vessel's sensors decide "
+                               "it; running ") +
+                   (setup_.feedback == sim::Feedback::kState ? "state" : "output") + ")");
+  }
+  const control::ReferenceOffset offset{sp.distance_m, sp.bearing_rad, sp.heading_offset_rad};
+  switch (sp.action) {
+    case A::kSetStation: {
+      if (auto why = check_distance(offset)) return refused(*why);
+      if (broken_ != BreakAway::kNone) {
+        kept_ = offset;
+        return applied("station kept for the approach or rejoin (broken away by " +
+                       std::string(break_away_name(broken_)) + ") " + station_text(offset));
+      }
+      glide_to(offset);
+      return applied("gliding to " + station_text(offset));
+    }
+    case A::kSwitchScheme: {
+      const sim::Scheme to = sp.scheme == ais::Scheme::kVirtualVehicle
+                                 ? sim::Scheme::kVirtualVehicle
+                                 : sim::Scheme::kObserverController;
+      if (to == setup_.scheme) {
+        if (pending_) {
+          pending_.reset();
+          return applied("pending switch cancelled: " + std::string(scheme_name(to)) +
+                         " stays in charge");
+        }
+        return applied("no-op: " + std::string(scheme_name(to)) + " is already running");
+      }
+      if (pending_ == to) {
+        return applied("no-op: the switch to " + std::string(scheme_name(to)) + " is pending");
+      }
+      try {
+        (void)build(to);  // refused now, not at the step, if the setup cannot run it
+      } catch (const std::invalid_argument& e) {
+        return refused(std::string(scheme_name(to)) + " cannot run this setup: " + e.what());
+      }
+      pending_ = to;
+      return applied("switch " + std::string(scheme_name(setup_.scheme)) + " -> " +
+                     std::string(scheme_name(to)) +
+                     " at the next step with a leader pose (restarted from the measurements, "
+                     "thrust cross-faded over " +
+                     std::to_string(options_.switch_ramp_s) + " s)");
+    }
+    case A::kApproach: {
+      if (mode == ais::CoordinationMode::kSafe) {
+        return refused(
+            "approach refused in SAFE: the leader is not seen (approach once it is "
+            "back)");
+      }
+      control::ReferenceOffset to = offset;
+      if (broken_ != BreakAway::kNone) {
+        to = *kept_;
+      } else if (!(offset.distance_m > 0.0)) {
+        return refused("not broken away and no station given (distance_m 0)");
+      }
+      if (auto why = check_distance(to)) return refused(*why);
+      const BreakAway was = broken_;
+      glide_to(to);
+      broken_ = BreakAway::kNone;
+      kept_.reset();
+      return applied("approach: gliding in to " + station_text(to) +
+                     " (was broken away: " + std::string(break_away_name(was)) + ")");
+    }
+    case A::kBreakAway: {
+      if (broken_ == BreakAway::kOperator || broken_ == BreakAway::kStandby) {
+        return applied("no-op: already broken away (" + std::string(break_away_name(broken_)) +
+                       ") at " + station_text(station()));
+      }
+      if (broken_ == BreakAway::kSafePolicy) {
+        broken_ = BreakAway::kOperator;
+        return applied("already broken away by the SAFE policy; now held until an approach");
+      }
+      const control::ReferenceOffset here = station();
+      const control::ReferenceOffset away = away_from(here);
+      if (!(away.distance_m > here.distance_m)) {
+        return refused("break-away distance " + std::to_string(away.distance_m) +
+                       " m is not beyond the station's " + std::to_string(here.distance_m) + " m");
+      }
+      glide_to(away);
+      kept_ = here;
+      broken_ = BreakAway::kOperator;
+      return applied("gliding out to " + station_text(away) +
+                     " (station kept: " + station_text(here) + ")");
+    }
+  }
+  return refused("unknown action");
+}
+
+std::optional<CommandOutcome> StationControl::break_away_for_safe() {
+  if (broken_ != BreakAway::kNone) return std::nullopt;
+  const control::ReferenceOffset here = station();
+  const control::ReferenceOffset away = away_from(here);
+  try {
+    // Glide out (dynamic synchronization from the reference in force), not a step of the
+    // reference by 2 d: applied at the next step, on the leader's last course.
+    glide_to(away);
+  } catch (const std::invalid_argument& e) {
+    return refused(e.what());
+  }
+  kept_ = here;
+  broken_ = BreakAway::kSafePolicy;
+  return applied("gliding out to " + station_text(away) + " (station kept for the rejoin)");
+}
+
+CommandOutcome StationControl::rejoin() {
+  // Dynamic-synchronization re-entry: the estimator restarts on the measured state and the
+  // reference glides from the actual offset to the station (Sec. 4.5).
+  if (outgoing_) {
+    notes_.push_back("scheme cross-fade ended by the rejoin: " +
+                     std::string(scheme_name(setup_.scheme)) + " alone");
+    outgoing_.reset();
+    fade_start_s_.reset();
+  }
+  law_->restart_from_measurements();
+  estimator_cold_ = true;
+  if (broken_ == BreakAway::kSafePolicy) {
+    const control::ReferenceOffset station = *kept_;
+    try {
+      law_->set_reference(station);
+    } catch (const std::invalid_argument& e) {
+      return refused(std::string("station restore refused: ") + e.what());
+    }
+    broken_ = BreakAway::kNone;
+    kept_.reset();
+    return applied("station restored " + station_text(station));
+  }
+  if (broken_ != BreakAway::kNone) {
+    return applied("break-away station kept (" + std::string(break_away_name(broken_)) +
+                   "; an approach brings the kept station back) " + station_text(station()));
+  }
+  return applied("station " + station_text(station()));
+}
+
+void StationControl::join_running_fleet() {
+  law_->restart_from_measurements();
+  estimator_cold_ = true;
+}
+
+control::CoordinationCommand StationControl::step(const control::CoordinationMeasurements& m,
+                                                  double dt_s) {
+  if (pending_ && m.leader_eta_n) {
+    std::unique_ptr<control::CoordinationLaw> incoming = build(*pending_);
+    incoming->restart_from_measurements();
+    notes_.push_back("scheme switched from=" + std::string(scheme_name(setup_.scheme)) + " to=" +
+                     std::string(scheme_name(*pending_)) + " t_s=" + std::to_string(m.t_s) +
+                     " (restarted from the measurements; cross-fade " +
+                     std::to_string(options_.switch_ramp_s) + " s)");
+    if (options_.switch_ramp_s > 0.0) {
+      outgoing_ = std::move(law_);
+      outgoing_scheme_ = setup_.scheme;
+      fade_start_s_ = m.t_s;
+    }
+    law_ = std::move(incoming);
+    setup_.scheme = *pending_;
+    pending_.reset();
+  }
+  control::CoordinationCommand cmd = law_->step(m, dt_s);
+  if (outgoing_) {
+    const control::CoordinationCommand old = outgoing_->step(m, dt_s);
+    const double w = std::clamp((m.t_s - *fade_start_s_) / options_.switch_ramp_s, 0.0, 1.0);
+    cmd.tau_b = w * cmd.tau_b + (1.0 - w) * old.tau_b;
+    cmd.tau_n = w * cmd.tau_n + (1.0 - w) * old.tau_n;
+    if (w >= 1.0) {
+      notes_.push_back("scheme cross-fade over t_s=" + std::to_string(m.t_s) + ": " +
+                       std::string(scheme_name(outgoing_scheme_)) + " stopped");
+      outgoing_.reset();
+      fade_start_s_.reset();
+    }
+  }
+  // A restarted estimator (rejoin, join) initialises at its first step with a leader pose;
+  // until then its estimates are not the leader's: the previous estimate stands.
+  if (m.leader_eta_n) estimator_cold_ = false;
+  if (!estimator_cold_) {
+    leader_estimate_n_ =
+        leader_pose_estimate(setup_.scheme, cmd.estimates, law_->front_end().last_sync_offset_n(),
+                             law_->front_end().reference());
+  }
+  return cmd;
+}
+
+std::vector<std::string> StationControl::take_notes() {
+  std::vector<std::string> out;
+  out.swap(notes_);
+  return out;
+}
+
 ais::CoordinationStatus make_status(const StatusInput& in) {
   ais::CoordinationStatus s;
   s.vessel_mmsi = in.ids.vessel_mmsi;
@@ -613,6 +936,15 @@ ais::CoordinationStatus make_status(const StatusInput& in) {
   s.saturated_y = in.saturated[1];
   s.saturated_z = in.saturated[2];
   s.saturation_fraction = in.saturation_fraction;
+  if (in.leader_estimate_n && in.frame && in.leader_estimate_n->allFinite()) {
+    const ais::GeoPoint p = in.frame->to_geodetic_2d(in.leader_estimate_n->head<2>());
+    s.leader_estimate_valid = true;
+    s.leader_estimate_latitude_deg = p.latitude_deg;
+    s.leader_estimate_longitude_deg = p.longitude_deg;
+    s.leader_estimate_heading_rad =
+        ais::wrap_rad_2pi(in.frame->heading_at(p, in.leader_estimate_n->z()));
+  }
+  s.broken_away = in.broken_away;
   return s;
 }
 

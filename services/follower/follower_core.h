@@ -10,9 +10,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "common/ais/local_ned_frame.h"
 #include "common/ais/messages.h"
@@ -36,10 +38,14 @@ enum class Reject : std::uint8_t {
   kOtherVessel,     ///< a StationSetpoint for another vessel: ignored, not an error
   kFuture,          ///< source time beyond now + GateLimits::future_tolerance_s
   kOutlier,         ///< a jump the leader's speed / acceleration bounds cannot explain
+  /// A PositionReport of another ship (AIS traffic on the topic, issue 6): ignored, not an
+  /// error, checked before anything else (a traffic report's bad field is not ours to count).
+  kTraffic,
 };
-inline constexpr std::size_t kRejectCount = 10;
+inline constexpr std::size_t kRejectCount = 11;
 /// "invalid", "no_position", "no_heading", "unexpected_mmsi", "own_vessel", "duplicate",
-/// "out_of_order", "other_vessel", "future", "outlier" (the key=value names of the logs).
+/// "out_of_order", "other_vessel", "future", "outlier", "traffic" (the key=value names of the
+/// logs).
 std::string_view reject_name(Reject reason);
 
 /// Who is who.
@@ -425,6 +431,157 @@ std::array<bool, 3> saturation(const Eigen::Vector3d& tau_b,
 
 ais::Scheme to_ais(sim::Scheme s);
 ais::Feedback to_ais(sim::Feedback f);
+/// "observer_controller", "virtual_vehicle".
+std::string_view scheme_name(sim::Scheme s);
+
+/// The scheme's estimate x_hat_m of the leader's pose at the step's time (NED; heading
+/// continuous, in the frame's angles), from its estimate of the (shaped) reference x_r':
+///   observer-controller: x - e_hat (its observer estimates e = x - x_r'; x = x_r_n + e_n),
+///   virtual vehicle:     x_v (its kinematic estimator of x_r', coordination.md sec. 5),
+/// the shaping of dynamic synchronization taken off (x_r = x_r' - sync_offset_n, the front
+/// end's last_sync_offset_n()), and the station inverted (Sec. 2.2.5):
+///   psi_m = psi_r - alpha,   [N, E]_m = [N, E]_r - R(psi_m) [d cos gamma, d sin gamma].
+/// The CoordinationEstimates expose no x_hat_m of their own; these are what each scheme
+/// estimates of the leader (the velocity estimate x_dot_r_hat comes from the same estimator).
+Eigen::Vector3d leader_pose_estimate(sim::Scheme scheme, const control::CoordinationEstimates& est,
+                                     const Eigen::Vector3d& sync_offset_n,
+                                     const control::ReferenceOffset& offset);
+
+/// "set_station", "switch_scheme", "approach", "break_away".
+std::string_view action_name(ais::StationAction a);
+
+/// Why the station in force is the break-away station (CoordinationStatus.broken_away while
+/// not kNone).
+enum class BreakAway : std::uint8_t {
+  kNone,        ///< on the station
+  kSafePolicy,  ///< SafePolicy::kBreakAway on entering SAFE: the rejoin restores the station
+  kOperator,    ///< an operator's kBreakAway: held, across SAFE and a rejoin, until kApproach
+  kStandby,     ///< --start-standby: held until an operator's kApproach
+};
+std::string_view break_away_name(BreakAway b);  ///< "none", "safe_policy", "operator", "standby"
+
+/// What an operator command did (counted setpoints_applied) or why not (setpoints_refused),
+/// for the log.
+struct CommandOutcome {
+  bool applied = false;
+  std::string detail;
+};
+
+struct StationOptions {
+  /// --start-standby: start broken away (StationControl::BreakAway::kStandby).
+  bool start_standby = false;
+  /// A scheme switch cross-fades the thrust from the outgoing scheme (still stepped) to the
+  /// incoming one over this many scenario s; 0: the incoming scheme's thrust at once.
+  double switch_ramp_s = 5.0;
+  /// --switch-config: a scenario naming the other scheme (and the same feedback) whose
+  /// coordination gains, estimator initial state and acceleration feedforward a switch to that
+  /// scheme uses. None: the running scenario's (the schemes' gain tables differ: t5.1's
+  /// observer-controller gains leave the virtual vehicle 1 m behind its station on the sine
+  /// track, t5.2's suit both).
+  std::optional<sim::SimulationSetup> switch_setup;
+};
+
+/// The scheme in charge and the station it keeps, under the operator's commands (issue 6,
+/// StationSetpoint.action) and the SAFE break-away policy. Applied at the control step after
+/// a command arrives (the shell calls apply() before step()):
+///
+///   kSetStation    every change of (d, gamma, alpha) goes through dynamic synchronization
+///                  (thesis (4.80), coordination.md sec. 6; MeasurementFrontEnd::glide_to): the
+///                  shaped reference stays continuous and glides to the new station, so it is
+///                  never a step of the reference, for either scheme (before the first leader
+///                  report, as after a restart, the glide starts at the follower's actual
+///                  offset; in formation the two differ by the tracking error, and starting at
+///                  the actual offset stepped the thrust by M* L2 |e|: 2.4 N at 60 s and 16 N at
+///                  140 s on t5.1). Broken away: the new station is kept for the next approach
+///                  or rejoin instead. (The glides of kBreakAway, kApproach and the SAFE
+///                  policy's break-away are the same.)
+///   kSwitchScheme  the other scheme is built (sim::make_coordination_law with the scheme
+///                  changed: same gains, model, limits, dynamic synchronization; the station
+///                  in force), restarted from the measurements (restart_from_measurements:
+///                  its estimator starts on the measured state, its reference on the actual
+///                  offset) and takes over at the first step that has a leader pose; the
+///                  outgoing one keeps stepping while the thrust cross-fades to the incoming
+///                  one over switch_ramp_s. Switching to the scheme running (or pending) is a
+///                  no-op (applied); a feedback other than the running one is refused (the
+///                  vessel's sensors decide it).
+///   kBreakAway     as SafePolicy::kBreakAway: the station is kept and the reference glides out
+///                  to break_away_distance_m (0: 3 d) on the same bearing; the mode is not
+///                  changed. Refused if that distance is not beyond the station's.
+///   kApproach      the reference glides in from where it is to the kept station (not
+///                  broken away: to the setpoint's (d, gamma, alpha) if d > 0, refused
+///                  otherwise). Refused in SAFE: the leader is not seen, and an approach on its
+///                  dead-reckoned pose is what SAFE exists to avoid; the operator approaches
+///                  once it is back (REJOINING or later).
+/// Every action other than kSwitchScheme is refused when its scheme names another scheme than
+/// the running (or pending) one, and every action when its feedback names another feedback.
+/// A distance under the scenario's minimum separation is refused.
+///
+/// Who broke away decides the rejoin (SAFE -> REJOINING): the SAFE policy's break-away is
+/// undone (the station restored, as before issue 6); an operator's or the standby start's is
+/// kept (the estimator restarts, the reference glides to the break-away station), since an
+/// automatic rejoin must not bring the ship alongside against the operator's command.
+/// An operator's kBreakAway while the SAFE policy has broken away makes it the operator's.
+class StationControl {
+ public:
+  /// @throws std::invalid_argument for a scheme sim::make_coordination_law refuses,
+  ///         --start-standby with a break-away distance not beyond the station's, or a
+  ///         switch_setup that names the running scheme or another feedback.
+  StationControl(sim::SimulationSetup setup, const ModeConfig& modes, StationOptions options = {});
+
+  /// Applies one accepted StationSetpoint (SetpointGate) in mode `mode`.
+  CommandOutcome apply(const ais::StationSetpoint& setpoint, ais::CoordinationMode mode);
+  /// SAFE entered with SafePolicy::kBreakAway: none when already broken away.
+  std::optional<CommandOutcome> break_away_for_safe();
+  /// SAFE -> REJOINING: every scheme restarts from the measurements (a cross-fade ends) and the
+  /// station is restored if the SAFE policy broke away.
+  CommandOutcome rejoin();
+  /// A follower starting into a running fleet: restart_from_measurements().
+  void join_running_fleet();
+
+  /// One control step of the scheme(s); a pending switch happens first if m has a leader pose.
+  /// @throws std::invalid_argument as CoordinationLaw::step.
+  control::CoordinationCommand step(const control::CoordinationMeasurements& m, double dt_s);
+
+  /// What happened inside step() for the log (the switch, the end of its cross-fade); cleared.
+  std::vector<std::string> take_notes();
+
+  /// The scheme in charge (whose estimates the status reports).
+  sim::Scheme scheme() const { return setup_.scheme; }
+  sim::Feedback feedback() const { return setup_.feedback; }
+  std::optional<sim::Scheme> pending_scheme() const { return pending_; }
+  bool cross_fading() const { return outgoing_ != nullptr; }
+  control::CoordinationLaw& law() { return *law_; }
+  /// The station in force (the break-away station while broken away), as the scheme has it.
+  const control::ReferenceOffset& station() const { return law_->front_end().reference(); }
+  /// The station to return to while broken away.
+  const std::optional<control::ReferenceOffset>& kept_station() const { return kept_; }
+  BreakAway broken_away() const { return broken_; }
+  /// The break-away station for `station`: break_away_distance_m (0: 3 d), same bearing.
+  control::ReferenceOffset away_from(const control::ReferenceOffset& station) const;
+  /// x_hat_m after the last step (leader_pose_estimate), none before the scheme's first
+  /// estimate (a step with a leader pose).
+  const std::optional<Eigen::Vector3d>& leader_estimate_n() const { return leader_estimate_n_; }
+
+ private:
+  std::unique_ptr<control::CoordinationLaw> build(sim::Scheme scheme) const;
+  /// Dynamic-synchronization glide of every scheme stepping to `offset` (already checked).
+  void glide_to(const control::ReferenceOffset& offset);
+  std::optional<std::string> check_distance(const control::ReferenceOffset& offset) const;
+
+  sim::SimulationSetup setup_;
+  ModeConfig modes_;
+  StationOptions options_;
+  std::unique_ptr<control::CoordinationLaw> law_;
+  std::unique_ptr<control::CoordinationLaw> outgoing_;  ///< during a cross-fade
+  sim::Scheme outgoing_scheme_ = sim::Scheme::kObserverController;
+  std::optional<double> fade_start_s_;  ///< set at the first step after the switch
+  std::optional<sim::Scheme> pending_;
+  std::optional<control::ReferenceOffset> kept_;
+  BreakAway broken_ = BreakAway::kNone;
+  std::optional<Eigen::Vector3d> leader_estimate_n_;
+  bool estimator_cold_ = true;  ///< no step with a leader pose since the (re)start
+  std::vector<std::string> notes_;
+};
 
 /// Everything a CoordinationStatus says, from the follower's state.
 struct StatusInput {
@@ -452,12 +609,19 @@ struct StatusInput {
   std::uint64_t setpoints_applied = 0;
   std::uint64_t setpoints_refused = 0;
   std::uint64_t commands_sent = 0;
+  /// The scheme's estimate of the leader's pose at source_time_ns (StationControl::
+  /// leader_estimate_n), and the frame it is converted to WGS84 with; none / null: not valid.
+  std::optional<Eigen::Vector3d> leader_estimate_n;
+  const ais::LocalNedFrame* frame = nullptr;
+  bool broken_away = false;
   double report_rate_hz = 0.0;
   std::array<bool, 3> saturated{};
   double saturation_fraction = 0.0;
 };
 /// Errors are 0 until both fixes came, leader velocity until a step ran, report_age_s until a
-/// report came.
+/// report came; leader_estimate_* is valid with a leader_estimate_n and a frame (position
+/// through LocalNedFrame::to_geodetic_2d, heading from the frame's north to true north there,
+/// wrapped to [0, 2 pi)), else 91 / 181 / 0.
 ais::CoordinationStatus make_status(const StatusInput& in);
 
 }  // namespace alongside::follower

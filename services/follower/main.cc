@@ -12,7 +12,8 @@
 //   alongside-follower [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
 //                      [--time-scale X] [--epoch-unix-ns NS] [--rate-hz HZ] [--leader-mmsi N]
 //                      [--vessel-mmsi N] [--origin-lat-deg D] [--origin-lon-deg D]
-//                      [--status-rate-hz HZ] [--duration-s S] [--log-level L]
+//                      [--status-rate-hz HZ] [--duration-s S] [--start-standby]
+//                      [--switch-ramp-s S] [--switch-config SCENARIO] [--log-level L]
 //
 // A thin shell (style.md): every sample goes through follower::SampleGate
 // (services/follower/follower_core.h: validate, decode to SI / NED in the LocalNedFrame, MMSI,
@@ -46,6 +47,36 @@
 // Reports stamped beyond now + --future-tolerance-s, or off the track the
 // leader's speed and acceleration bounds allow (--leader-max-speed-mps, --leader-max-accel-mps2,
 // --position-tolerance-m), are dropped and counted.
+//
+// Operator commands (issue 6: StationSetpoint.action, follower::StationControl), applied at the
+// control step after they arrive, each logged ("setpoint applied ... action=..." or "setpoint
+// refused ... reason=...") and counted in CoordinationStatus (setpoints_applied /
+// setpoints_refused; setpoints_rejected counts what the SetpointGate dropped):
+//   SET_STATION    the reference glides to (d, gamma, alpha) by dynamic synchronization
+//                  (thesis (4.80); continuous from the reference in force, or from the actual
+//                  offset before the first report), for either scheme: never a step; while
+//                  broken away the new station is kept for the approach or rejoin instead.
+//   SWITCH_SCHEME  the other scheme (same gains, or --switch-config's; same model, station in
+//                  force) restarted from the measurements takes over at the next step with a
+//                  leader pose; the thrust cross-fades from the outgoing scheme over
+//                  --switch-ramp-s (5 s). The running scheme: a no-op (applied). Another
+//                  feedback: refused.
+//   BREAK_AWAY     as --safe-policy break_away, in any mode (in SAFE on the leader's last
+//                  course; after the SAFE policy's own break-away it makes that one the
+//                  operator's): the station is kept and the reference glides out to
+//                  --break-away-distance-m (0: 3 d); broken_away in the status. Held across SAFE
+//                  and a rejoin until an APPROACH (the SAFE policy's own break-away is undone by
+//                  the rejoin, as before).
+//   APPROACH       glide in to the kept station (not broken away: to the setpoint's station if
+//                  d > 0, else refused). Refused in SAFE (the leader is not seen): approach once
+//                  it is back.
+// A scheme or feedback field naming another scheme (other than SWITCH_SCHEME) or feedback is
+// refused, as is a distance under the scenario's minimum separation. --start-standby starts
+// broken away (the reference glides from wherever the vessel is to the break-away station, the
+// scenario's station kept) and the follower approaches only on an operator's APPROACH.
+// CoordinationStatus also carries the scheme's estimate of the leader's pose
+// (leader_estimate_*: WGS84 through the fleet's LocalNedFrame, follower::leader_pose_estimate)
+// and broken_away.
 //
 // Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
 // line or scenario, or DDS failed at start (the message names what); 2 the scheme failed
@@ -184,7 +215,10 @@ template <typename V>
 void log_reject(const char* topic, const V& verdict, std::uint32_t mmsi, std::uint64_t seq,
                 bool& burst, const follower::StreamCounts& counts) {
   const follower::Reject r = *verdict.reason;
-  if (r == follower::Reject::kOwnVessel || r == follower::Reject::kOtherVessel) return;
+  if (r == follower::Reject::kOwnVessel || r == follower::Reject::kOtherVessel ||
+      r == follower::Reject::kTraffic) {
+    return;
+  }
   if (r == follower::Reject::kUnexpectedMmsi) {
     if (counts.of(r) == 1) {
       spdlog::warn("sample from unexpected mmsi topic={} mmsi={} (counted, dropped)", topic, mmsi);
@@ -219,6 +253,7 @@ int run_follower(int argc, char** argv) {
   follower::BetweenSamples between = follower::BetweenSamples::kExtrapolate;
   follower::GateLimits limits;
   follower::ModeConfig modes;
+  follower::StationOptions station_options;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -319,6 +354,23 @@ int run_follower(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rejoin-hold-s", modes.rejoin_hold_s, "... for this many scenario s")
       ->capture_default_str();
+  app.add_flag(
+      "--start-standby", station_options.start_standby,
+      "Start broken away: the station at the break-away distance (--break-away-distance-m, "
+      "0: three times the scenario's), the scenario's station kept; the follower "
+      "approaches it only on an operator's StationSetpoint with action APPROACH");
+  app.add_option("--switch-ramp-s", station_options.switch_ramp_s,
+                 "Operator scheme switch (action SWITCH_SCHEME): scenario s over which the thrust "
+                 "cross-fades from the outgoing scheme (still stepped) to the incoming one, "
+                 "restarted from the measurements; 0: at once")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  std::string switch_config;
+  app.add_option("--switch-config", switch_config,
+                 "Scenario (builtin id or file) naming the other scheme, same feedback: its "
+                 "coordination gains, estimator and acceleration feedforward are used when an "
+                 "operator switches to that scheme (default: the running scenario's gains; the "
+                 "thesis tunes each scheme apart, e.g. t5.2's for t5.1)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -332,6 +384,10 @@ int run_follower(int argc, char** argv) {
       service::load_ship_scenario(scenario_arg, overrides, "no vessels");
   if (!loaded) return kBadInput;
   const sim::SimulationSetup& setup = *loaded;
+  if (!switch_config.empty()) {
+    station_options.switch_setup = service::load_ship_scenario(switch_config, {}, "no vessels");
+    if (!station_options.switch_setup) return kBadInput;
+  }
   if (leader_mmsi == vessel_mmsi) {
     spdlog::error("identity rejected: --leader-mmsi and --vessel-mmsi are both {}", leader_mmsi);
     return kBadInput;
@@ -341,11 +397,11 @@ int run_follower(int argc, char** argv) {
   const follower::Identity ids{leader_mmsi, vessel_mmsi};
   const auto follower_id = static_cast<std::uint32_t>(::getpid());
   std::optional<ais::LocalNedFrame> frame;
-  std::unique_ptr<control::CoordinationLaw> law;
+  std::optional<follower::StationControl> station;
   try {
     frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
-    law = sim::make_coordination_law(setup);
     follower::validate(modes);
+    station.emplace(setup, modes, station_options);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
     return kBadInput;
@@ -373,13 +429,19 @@ int run_follower(int argc, char** argv) {
       "epoch_unix_ns={} rate_hz={} period_ns={} status_rate_hz={} duration_s={} scheme={} "
       "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
       "origin_lon_deg={} command_valid_ns={} report_grace_wall_ns={} between_samples={} "
-      "log_level={}",
+      "start_standby={} switch_ramp_s={} switch_config={} log_level={}",
       scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
       fleet.time_scale, fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz,
       period_ns, status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
-      law->scheme(), law->feedback(), leader_mmsi, vessel_mmsi, follower_id, fleet.origin_lat_deg,
-      fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
-      follower::between_samples_name(between), fleet.log_level);
+      station->law().scheme(), station->law().feedback(), leader_mmsi, vessel_mmsi, follower_id,
+      fleet.origin_lat_deg, fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
+      follower::between_samples_name(between), station_options.start_standby,
+      station_options.switch_ramp_s, switch_config.empty() ? "none" : switch_config,
+      fleet.log_level);
+  if (station_options.start_standby) {
+    spdlog::info("standby station={} kept_distance_m={} (approach on an operator's APPROACH)",
+                 station->station().distance_m, station->kept_station()->distance_m);
+  }
 
   service::install_signal_handlers();
 
@@ -513,8 +575,6 @@ int run_follower(int argc, char** argv) {
 
     std::optional<control::CoordinationCommand> last_command;
     follower::ModeMachine machine(modes);
-    /// The station to go back to after a break-away (set while broken away).
-    std::optional<control::ReferenceOffset> station_to_restore;
     /// The last thrust sent (zero while not commanding): REJOINING blends from it.
     Eigen::Vector3d last_sent_tau = Eigen::Vector3d::Zero(),
                     rejoin_from_tau = Eigen::Vector3d::Zero();
@@ -528,7 +588,7 @@ int run_follower(int argc, char** argv) {
     const std::int64_t k0 = now0 > 0 ? (now0 + period_ns - 1) / period_ns : 0;
     if (now0 > kJoinLateAfterNs) {
       machine.join_running_fleet();
-      law->restart_from_measurements();
+      station->join_running_fleet();
       spdlog::warn(
           "joined a running fleet t_s={:.3f}: rejoining from the measured state (estimator "
           "started on it, station approached by dynamic synchronization), thrust blended in "
@@ -585,7 +645,7 @@ int run_follower(int argc, char** argv) {
           }
         }
         assembly = follower::assemble(t_s, inbox.fresh_leader, inbox.newest_leader.has_value(),
-                                      inbox.own, setup.feedback);
+                                      inbox.own, station->feedback());
         if (assembly.measurements) {
           inbox.fresh_leader.reset();
           follower::between_samples(*assembly.measurements, between, now_unix_ns,
@@ -612,43 +672,22 @@ int run_follower(int argc, char** argv) {
         setpoints.swap(inbox.pending_setpoints);
       }
       for (const auto& [msg, offset] : setpoints) {
-        if (msg.scheme != ais::Scheme::kUnspecified &&
-            msg.scheme != follower::to_ais(setup.scheme)) {
-          ++setpoints_refused;
-          spdlog::warn(
-              "setpoint refused sequence_number={} reason=\"scheme change at run time is "
-              "not supported\"",
-              msg.sequence_number);
-          continue;
-        }
-        if (msg.feedback != ais::Feedback::kUnspecified &&
-            msg.feedback != follower::to_ais(setup.feedback)) {
-          ++setpoints_refused;
-          spdlog::warn(
-              "setpoint refused sequence_number={} reason=\"feedback change at run time "
-              "is not supported\"",
-              msg.sequence_number);
-          continue;
-        }
-        if (station_to_restore) {  // broken away: the new station applies when rejoining
-          station_to_restore = offset;
-          ++setpoints_applied;
-          spdlog::info("setpoint held sequence_number={} (broken away; applied when rejoining)",
-                       msg.sequence_number);
-          continue;
-        }
-        try {
-          law->set_reference(offset);
+        (void)offset;  // the gate's decoding; StationControl reads the message's fields
+        const follower::CommandOutcome outcome = station->apply(msg, machine.mode());
+        if (outcome.applied) {
           ++setpoints_applied;
           spdlog::info(
-              "setpoint applied sequence_number={} distance_m={} bearing_rad={} "
-              "heading_offset_rad={}",
-              msg.sequence_number, offset.distance_m, offset.bearing_rad,
-              offset.heading_offset_rad);
-        } catch (const std::invalid_argument& e) {
+              "setpoint applied sequence_number={} action={} t_s={:.3f} mode={} broken_away={} "
+              "detail=\"{}\"",
+              msg.sequence_number, follower::action_name(msg.action), t_s,
+              follower::mode_name(machine.mode()),
+              follower::break_away_name(station->broken_away()), outcome.detail);
+        } else {
           ++setpoints_refused;
-          spdlog::warn("setpoint refused sequence_number={} reason=\"{}\"", msg.sequence_number,
-                       e.what());
+          spdlog::warn(
+              "setpoint refused sequence_number={} action={} t_s={:.3f} mode={} reason=\"{}\"",
+              msg.sequence_number, follower::action_name(msg.action), t_s,
+              follower::mode_name(machine.mode()), outcome.detail);
         }
       }
 
@@ -668,7 +707,8 @@ int run_follower(int argc, char** argv) {
         }
         waiting = follower::Waiting::kNone;
         try {
-          last_command = law->step(*assembly.measurements, dt_s);
+          last_command = station->step(*assembly.measurements, dt_s);
+          for (const std::string& note : station->take_notes()) spdlog::info("{}", note);
         } catch (const std::invalid_argument& e) {
           spdlog::error("scheme step failed t_s={} error=\"{}\"", t_s, e.what());
           code = kSchemeFailed;
@@ -689,8 +729,8 @@ int run_follower(int argc, char** argv) {
         }
       }
       // ---- modes (follower::ModeMachine) -----------------------------------------------------
-      const std::optional<follower::LeaderFrameError> error_now = follower::measured_error(
-          newest_leader, previous_leader, own_now, law->front_end().reference());
+      const std::optional<follower::LeaderFrameError> error_now =
+          follower::measured_error(newest_leader, previous_leader, own_now, station->station());
       const std::optional<double> error_m =
           error_now ? std::optional<double>(std::hypot(error_now->along_m, error_now->across_m))
                     : std::nullopt;
@@ -706,37 +746,27 @@ int run_follower(int argc, char** argv) {
                     to_safe ? fmt::format(" alarm=leader_reports_stale policy={}",
                                           follower::safe_policy_name(modes.safe_policy))
                             : std::string());
-        if (to_safe && modes.safe_policy == follower::SafePolicy::kBreakAway &&
-            !station_to_restore) {
-          control::ReferenceOffset away = law->front_end().reference();
-          station_to_restore = away;
-          away.distance_m = modes.break_away_distance_m > 0.0 ? modes.break_away_distance_m
-                                                              : 3.0 * away.distance_m;
-          try {
-            // Glide out (dynamic synchronization from the actual offset), not a step of the
-            // reference by 2 d: applied at the next step, on the leader's last course.
-            law->front_end().restart_sync_from_actual(control::DynamicSyncParams{});
-            law->set_reference(away);
-            spdlog::warn("break away t_s={:.3f} distance_m={} (station kept for the rejoin)", t_s,
-                         away.distance_m);
-          } catch (const std::invalid_argument& e) {
-            spdlog::error("break away refused t_s={:.3f} reason=\"{}\"", t_s, e.what());
+        if (to_safe && modes.safe_policy == follower::SafePolicy::kBreakAway) {
+          if (const std::optional<follower::CommandOutcome> out = station->break_away_for_safe()) {
+            if (out->applied) {
+              spdlog::warn("break away t_s={:.3f} distance_m={} detail=\"{}\"", t_s,
+                           station->station().distance_m, out->detail);
+            } else {
+              spdlog::error("break away refused t_s={:.3f} reason=\"{}\"", t_s, out->detail);
+            }
+          } else {
+            spdlog::warn("break away t_s={:.3f}: already broken away ({}) distance_m={}", t_s,
+                         follower::break_away_name(station->broken_away()),
+                         station->station().distance_m);
           }
         }
         if (change->to == ais::CoordinationMode::kReentering) {
           rejoin_from_tau = last_sent_tau;
-          // Dynamic-synchronization re-entry: the estimator restarts on the measured state and
-          // the reference glides from the actual offset to the station (Sec. 4.5).
-          law->restart_from_measurements();
-          if (station_to_restore) {
-            try {
-              law->set_reference(*station_to_restore);
-              spdlog::info("station restored t_s={:.3f} distance_m={}", t_s,
-                           station_to_restore->distance_m);
-            } catch (const std::invalid_argument& e) {
-              spdlog::error("station restore refused t_s={:.3f} reason=\"{}\"", t_s, e.what());
-            }
-            station_to_restore.reset();
+          const follower::CommandOutcome out = station->rejoin();
+          if (out.applied) {
+            spdlog::info("rejoin t_s={:.3f} detail=\"{}\"", t_s, out.detail);
+          } else {
+            spdlog::error("rejoin t_s={:.3f} reason=\"{}\"", t_s, out.detail);
           }
         }
       }
@@ -772,12 +802,15 @@ int run_follower(int argc, char** argv) {
         in.sequence_number = status_seq++;
         in.source_time_ns = now_unix_ns;
         in.mode = mode;
-        in.scheme = setup.scheme;
-        in.feedback = setup.feedback;
+        in.scheme = station->scheme();
+        in.feedback = station->feedback();
         in.command = last_command;
         in.newest_leader = newest_leader;
         in.previous_leader = previous_leader;
-        in.offset = law->front_end().reference();
+        in.offset = station->station();
+        in.leader_estimate_n = station->leader_estimate_n();
+        in.frame = &*frame;
+        in.broken_away = station->broken_away() != follower::BreakAway::kNone;
         in.setpoints_applied = setpoints_applied;
         in.setpoints_refused = setpoints_refused;
         in.commands_sent = commands_sent;
@@ -812,14 +845,16 @@ int run_follower(int argc, char** argv) {
               "report_age_s={:.3f} report_rate_hz={:.2f} reports_received={} "
               "reports_rejected={} reports_lost={} reports_deadline_missed={} "
               "reports_dds_lost={} leader_alive={} own_states_deadline_missed={} "
-              "commands_deadline_missed={} setpoints_applied={} setpoints_refused={}",
+              "commands_deadline_missed={} setpoints_applied={} setpoints_refused={} scheme={} "
+              "broken_away={} reference_distance_m={}",
               t_s, static_cast<int>(mode), commands_sent, write_failed,
               command_out->stats().matched.load(), status.along_error_m, status.across_error_m,
               status.heading_error_rad, status.report_age_s, status.report_rate_hz,
               status.reports_received, status.reports_rejected, status.reports_lost,
               status.reports_deadline_missed, status.reports_dds_lost, status.leader_alive,
               status.own_states_deadline_missed, status.commands_deadline_missed, setpoints_applied,
-              setpoints_refused);
+              setpoints_refused, follower::scheme_name(station->scheme()),
+              follower::break_away_name(station->broken_away()), station->station().distance_m);
         }
       }
     }

@@ -29,23 +29,37 @@
 // distance |[N, E] - [N_m(t), E_m(t)]| (m) between the vessel and the leader pose x_m(t) above;
 // its minimum over the whole run (every measured state, not only the steady window) and when it
 // happened; the separation_low alarm while the newest one is under min_separation_m.
+//
+// Fleet (issue 6): PositionReport and StaticVoyageData from any MMSI other than the leader and
+// the vessel are AIS traffic: counted per topic as `traffic` (not unexpected), kept in the
+// fleet table with the leader and the vessel (one row per MMSI; the vessel's row also from its
+// OwnShipState), bounded to max_vessels (the least recently heard dropped and counted) and
+// expired after vessel_timeout_s unheard (monitor time). Link health rows per topic and stream
+// (leader, vessel, follower id) and one per topic for all traffic; alarms with identity, hold
+// and acknowledgement (alarm_book.h), CPA/TCPA between every pair of the fleet (cpa.h), the
+// reference point x_r now, the follower's leader estimate and the newest thrust command.
 
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <list>
 #include <map>
 #include <optional>
 #include <set>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "common/ais/local_ned_frame.h"
 #include "common/ais/messages.h"
 #include "common/control/reference_vehicle.h"
+#include "common/model/vessel.h"
+#include "services/monitor/alarm_book.h"
+#include "services/monitor/cpa.h"
 
 namespace alongside::monitor {
 
@@ -62,6 +76,9 @@ inline constexpr std::size_t kTopicCount = 6;
 /// "position_report", "static_voyage_data", "own_ship_state", "thrust_command",
 /// "coordination_status", "station_setpoint": the JSON keys.
 std::string_view topic_key(Topic topic);
+/// The topics whose reader profile has a liveliness lease (position_report, own_ship_state,
+/// thrust_command): alive_writers means something only there.
+bool has_liveliness(Topic topic);
 
 /// Follower instances seen within this many scenario seconds count as present (second
 /// follower alarm, commands.followers); so do unexpected MMSIs for their alarm.
@@ -71,6 +88,19 @@ inline constexpr std::size_t kLeaderHistory = 64;
 /// Own-ship states newer than the newest leader report by more than one report period, held
 /// for the report that brackets them (the oldest is skipped when full).
 inline constexpr std::size_t kPendingStates = 256;
+/// At most this many cpa alarms at a time (the closest pairs): a crowded anchorage must not
+/// bury the formation's alarms.
+inline constexpr std::size_t kMaxCpaAlarms = 100;
+/// A speed over ground under this (m/s, about 0.1 kn) with the course n/a counts as still
+/// for the CPA (AIS sends COG n/a for ships at rest).
+inline constexpr double kStillSogMps = 0.05;
+
+/// A hull's size, m (model scale for the formation ships).
+struct HullSize {
+  double length_m = 0.0;  ///< overall length, > 0
+  double beam_m = 0.0;    ///< > 0
+  bool operator==(const HullSize&) const = default;
+};
 
 /// What the monitor is configured with. All times are scenario time.
 struct MonitorConfig {
@@ -84,18 +114,37 @@ struct MonitorConfig {
   /// stale_after_s after this raises report_gap.
   std::int64_t start_unix_ns = 0;
   double steady_from_s = 0.0;  ///< start of the formation statistics window, scenario s
-  double stale_after_s = 1.0;  ///< leader report age that raises report_gap, s, > 0
-  double period_s = 1.0;       ///< status period: window of rate_hz and invalid_samples, s, > 0
+  /// Leader report age that raises report_gap, s, > 0; also the stale threshold of the link
+  /// rows (at least 3 report periods) and the freshness limit of thrust_saturated.
+  double stale_after_s = 1.0;
+  double period_s = 1.0;  ///< status period: window of rate_hz, latency and invalid_samples, s
   /// Centre-to-centre distance to the leader under which separation_low is raised, m, >= 0;
   /// 0: no alarm.
   double min_separation_m = 0.0;
+  /// The vessel's actuator limits (a ThrustCommand at them counts as saturated).
+  model::ThrustLimits thrust_limits;
+  /// Hull sizes by MMSI (the formation ships at model scale); they win over AIS dimensions.
+  std::map<std::uint32_t, HullSize> hulls;
+  /// CPA under which a pair raises cpa, m, >= 0; 0: min_separation_m (and no CPA alarm if
+  /// that is 0 too).
+  double cpa_min_m = 0.0;
+  double tcpa_max_s = 60.0;         ///< only CPAs within this are dangerous, s, > 0
+  double saturation_alarm_s = 5.0;  ///< thrust saturated longer than this raises, s, >= 0
+  double alarm_hold_s = 10.0;       ///< a condition back within this is the same alarm, s
+  std::size_t max_vessels = 20000;  ///< fleet table bound, >= 2
+  double vessel_timeout_s = 600.0;  ///< a vessel (or stream row) unheard this long is dropped
+  double cpa_period_s = 1.0;        ///< the CPA search runs at most once per this, s, > 0
+
+  /// cpa_min_m, or min_separation_m if that is 0.
+  double effective_cpa_min_m() const { return cpa_min_m > 0.0 ? cpa_min_m : min_separation_m; }
 };
 
 /// Throws std::invalid_argument naming the field and value: MMSIs not 9 digits or equal,
-/// non-finite or non-positive stale_after_s / period_s, negative or non-finite steady_from_s
-/// or min_separation_m,
-/// a reference outside the scenario schema's ranges (d in [0, 1e4] m, gamma and alpha in
-/// [-pi, pi] rad).
+/// non-finite or non-positive stale_after_s / period_s / tcpa_max_s / vessel_timeout_s /
+/// cpa_period_s / thrust_limits.*, negative or non-finite steady_from_s, min_separation_m,
+/// cpa_min_m, saturation_alarm_s or alarm_hold_s, max_vessels < 2, a hull with a bad MMSI or a
+/// length or beam not in (0, 1000] m, a reference outside the scenario schema's ranges (d in
+/// [0, 1e4] m, gamma and alpha in [-pi, pi] rad).
 void check(const MonitorConfig& config);
 
 /// A log line for the shell to emit.
@@ -132,7 +181,7 @@ struct FormationError {
 FormationError formation_error(const Eigen::Vector3d& eta_n, const Eigen::Vector3d& eta_m_n,
                                const control::ReferenceOffset& offset);
 
-// ---- Snapshot: everything a status line and the display show --------------------------------
+// ---- Snapshot: everything a status line, the display and the console show -------------------
 
 struct TopicStatus {
   std::uint64_t received = 0;         ///< every sample taken
@@ -147,6 +196,10 @@ struct TopicStatus {
   std::uint64_t dds_lost = 0;         ///< samples Fast DDS reported lost (on_sample_lost)
   std::uint64_t deadline_missed = 0;  ///< requested deadline missed (topics with a deadline)
   std::int32_t alive_writers = 0;     ///< matched writers alive now (liveliness)
+  /// Valid AIS traffic (position_report, static_voyage_data from any other MMSI): into the
+  /// fleet table, not `accepted`; received = accepted + rejected + unexpected_mmsi + traffic.
+  std::uint64_t traffic = 0;
+  std::uint64_t traffic_lost = 0;  ///< sequence gaps among the traffic, per MMSI, summed
 };
 
 /// What the shell's DDS reader of one topic counted (dds::LinkStats, without DDS).
@@ -160,7 +213,9 @@ struct ShipStatus {
   std::uint32_t mmsi = 0;
   std::optional<std::string> name;        ///< from StaticVoyageData; nullopt until seen or if empty
   std::optional<double> north_m, east_m;  ///< local NED; nullopt if the position was n/a
-  std::optional<double> heading_rad;      ///< from the frame's north, [0, 2 pi); n/a: nullopt
+  std::optional<double> lat_deg, lon_deg;  ///< WGS84; nullopt if n/a
+  std::optional<double> heading_rad;       ///< from the frame's north, [0, 2 pi); n/a: nullopt
+  std::optional<double> cog_rad;           ///< course over ground, as heading_rad
   std::optional<double> sog_mps;
   double at_t_s = 0.0;  ///< the sample's source time, scenario s
   /// Vessel only: navigation status 2 (not under command), the vessel's stale-command flag.
@@ -209,23 +264,81 @@ struct CommandSummary {
   std::optional<LastCommand> last;
 };
 
-enum class AlarmKind : std::uint8_t {
-  kSecondFollower = 0,  ///< two follower_ids for the vessel within kPresenceWindowS
-  kUnexpectedMmsi,      ///< samples from / for an unexpected MMSI within kPresenceWindowS
-  kInvalidSamples,      ///< invalid samples in the last period
-  kReportGap,           ///< leader report age > stale_after_s (or none yet)
-  kCommandsStale,       ///< the vessel reports navigation status 2 (not under command)
-  kFollowerSafe,        ///< the newest CoordinationStatus is in safe mode
-  kSeparationLow,       ///< the newest separation is under MonitorConfig::min_separation_m
+/// The station x_r = control::reference_pose(x_m(now), reference in force): where the vessel
+/// should be now. x_m(now) as for the formation measurement at `now`, else the newest report.
+struct ReferencePoint {
+  double north_m = 0.0, east_m = 0.0;
+  double heading_rad = 0.0;  ///< [0, 2 pi)
 };
-/// "second_follower", "unexpected_mmsi", "invalid_samples", "report_gap", "commands_stale",
-/// "follower_safe", "separation_low".
-std::string_view alarm_name(AlarmKind kind);
 
-struct Alarm {
-  AlarmKind kind = AlarmKind::kSecondFollower;
-  std::string detail;
-  bool operator==(const Alarm&) const = default;
+/// The follower's estimate of the leader x_hat_m (CoordinationStatus), in the local NED frame.
+struct LeaderEstimate {
+  double north_m = 0.0, east_m = 0.0;
+  double heading_rad = 0.0;  ///< [0, 2 pi), from the frame's north
+  /// R(psi_hat) [u_hat, v_hat]: the estimated leader velocity over ground, NED, m/s.
+  double velocity_north_mps = 0.0, velocity_east_mps = 0.0;
+  double yaw_rate_radps = 0.0;
+  double at_t_s = 0.0;  ///< the status's source time, scenario s
+};
+
+/// The newest ThrustCommand against the vessel's limits.
+struct ThrustStatus {
+  double force_x_n = 0.0, force_y_n = 0.0, moment_z_nm = 0.0;
+  double age_s = 0.0;
+  model::ThrustLimits limits;
+};
+
+/// Whose stream a link row is.
+enum class LinkRole : std::uint8_t { kLeader, kVessel, kFollower, kTraffic };
+std::string_view link_role_name(LinkRole role);  ///< "leader", "vessel", "follower", "traffic"
+
+/// Link colour states, as the follower's modes: ok ~ coordinating, late ~ coasting (age over
+/// 1.5 report periods), stale ~ safe (age over max(stale_after_s, 3 periods)), none: nothing yet.
+enum class LinkState : std::uint8_t { kOk, kLate, kStale, kNone };
+std::string_view link_state_name(LinkState state);  ///< "ok", "late", "stale", "none"
+
+/// One link health row (docs/console.md `Link`).
+struct LinkRow {
+  Topic topic = Topic::kPositionReport;
+  std::uint32_t key = 0;  ///< MMSI or follower id; 0: all traffic
+  LinkRole role = LinkRole::kLeader;
+  std::uint64_t received = 0;         ///< samples of this stream taken (valid, of this stream)
+  std::uint64_t lost = 0;             ///< sequence gaps
+  double loss_fraction = 0.0;         ///< lost / (received + lost); 0 with neither
+  double rate_hz = 0.0;               ///< received per scenario s over the last period
+  std::uint64_t deadline_missed = 0;  ///< the topic's reader (set_link_stats)
+  std::optional<std::int32_t> alive_writers;  ///< the topic's reader; nullopt without a lease
+  /// Mean of (monitor receive time - source time) over the last period, s; nullopt if none.
+  std::optional<double> latency_s;
+  std::optional<double> age_s;  ///< now - newest source time, s
+  /// The report period estimated from the stream (mean interval between consecutive source
+  /// times; per vessel for traffic), s; nullopt before two samples.
+  std::optional<double> period_s;
+  LinkState state = LinkState::kNone;
+};
+
+enum class FleetRole : std::uint8_t { kLeader, kVessel, kTraffic };
+std::string_view fleet_role_name(FleetRole role);  ///< "leader", "vessel", "traffic"
+
+/// One fleet table row (docs/console.md `fleet`); nullopt where AIS said 'not available' or
+/// nothing was heard yet.
+struct FleetVessel {
+  std::uint32_t mmsi = 0;
+  FleetRole role = FleetRole::kTraffic;
+  std::optional<std::string> name;
+  std::optional<std::uint8_t> ship_type;  ///< 1-99
+  std::optional<double> lat_deg, lon_deg;
+  std::optional<double> north_m, east_m;  ///< local NED, m
+  std::optional<double> sog_mps;
+  std::optional<double> cog_rad;      ///< from the frame's north, [0, 2 pi)
+  std::optional<double> heading_rad;  ///< from the frame's north, [0, 2 pi)
+  std::optional<double> at_t_s;       ///< source time of the newest position, scenario s
+  std::optional<double> age_s;        ///< now - the newest source time (position or static)
+  /// MonitorConfig::hulls, else to_bow + to_stern and to_port + to_starboard (nullopt if any is
+  /// n/a).
+  std::optional<double> length_m, beam_m;
+  std::optional<std::uint8_t> nav_status;  ///< 0-14; 15 (n/a): nullopt
+  ais::AisClass ais_class = ais::AisClass::kA;
 };
 
 struct Snapshot {
@@ -239,7 +352,18 @@ struct Snapshot {
   FormationStats formation_stats;
   CommandSummary commands;
   control::ReferenceOffset reference;  ///< the station the formation is measured against
-  std::vector<Alarm> alarms;           ///< active now, in AlarmKind order
+  /// Listed alarms: active, or cleared and unacknowledged (alarm_book.h), in AlarmKind order,
+  /// then by subject. `active` tells which hold now.
+  std::vector<Alarm> alarms;
+  std::optional<ReferencePoint> reference_point;
+  std::optional<LeaderEstimate> estimate;  ///< nullopt unless leader_estimate_valid
+  std::optional<ThrustStatus> thrust;
+  std::vector<LinkRow> links;   ///< by topic, then role (leader, vessel, follower, traffic), key
+  std::size_t fleet_count = 0;  ///< rows in the fleet table now
+  std::uint64_t fleet_dropped = 0;  ///< rows dropped for max_vessels, since start
+  std::uint64_t fleet_expired = 0;  ///< rows expired after vessel_timeout_s, since start
+  std::vector<FleetVessel> fleet;   ///< by MMSI; only with snapshot(now, true)
+  CpaSearchStats cpa_stats;         ///< of the newest CPA search
 };
 
 // ---- the core -----------------------------------------------------------------------------
@@ -249,22 +373,33 @@ struct Snapshot {
 ///     invalid samples on one topic) is logged (warn, naming topic, MMSI, sequence number and
 ///     the validator's field and value); the next valid sample of that topic ends the burst
 ///     (info "samples valid again", with the burst's length).
-///  2. MMSIs: position_report and static_voyage_data from the leader or the vessel;
-///     own_ship_state from the vessel; thrust_command for the vessel; coordination_status and
-///     station_setpoint for the vessel and naming the leader. Anything else counts as
-///     `unexpected_mmsi` and is dropped; the first sample of each unexpected MMSI is logged
-///     (warn), and the alarm stays while that MMSI was heard within kPresenceWindowS.
+///  2. MMSIs: position_report and static_voyage_data from the leader or the vessel are
+///     accepted, from any other MMSI they are traffic (rule 4); own_ship_state from the vessel;
+///     thrust_command for the vessel; coordination_status and station_setpoint for the vessel
+///     and naming the leader. Anything else on those four counts as `unexpected_mmsi` and is
+///     dropped; the first sample of each unexpected MMSI is logged (warn), and the alarm stays
+///     while that MMSI was heard within kPresenceWindowS.
 ///  3. Accepted: sequence gaps are counted as lost per stream (position_report,
 ///     static_voyage_data and own_ship_state by MMSI; thrust_command and coordination_status
-///     by follower_id; station_setpoint by leader MMSI); a smaller sequence number restarts
+///     by follower_id; station_setpoint by vessel MMSI); a smaller sequence number restarts
 ///     the stream (no loss counted). A ThrustCommand or CoordinationStatus from a follower_id
 ///     not heard within kPresenceWindowS while another one is logs an error (second follower).
+///  4. Traffic: counted as `traffic`, its sequence gaps per MMSI as `traffic_lost`, and kept
+///     in the fleet table (so are the leader's and the vessel's reports and the vessel's
+///     OwnShipState): a row per MMSI, the newest position by source time; a new MMSI with the
+///     table at max_vessels drops the least recently heard row (fleet_dropped); a row unheard
+///     (monitor time) for vessel_timeout_s expires (fleet_expired).
 /// Not thread-safe: the shell serialises calls.
 class MonitorCore {
  public:
   /// Calls check(config) (throws std::invalid_argument) and builds the NED frame
   /// (ais::FrameOriginError for a bad origin).
   explicit MonitorCore(const MonitorConfig& config);
+  // Movable, not copyable (the fleet table holds iterators into its own list).
+  MonitorCore(const MonitorCore&) = delete;
+  MonitorCore& operator=(const MonitorCore&) = delete;
+  MonitorCore(MonitorCore&&) = default;
+  MonitorCore& operator=(MonitorCore&&) = default;
 
   /// @param now_unix_ns the monitor's scenario clock when the sample was taken.
   std::vector<LogEvent> on_sample(const ais::PositionReport& report, std::int64_t now_unix_ns);
@@ -274,8 +409,18 @@ class MonitorCore {
   std::vector<LogEvent> on_sample(const ais::CoordinationStatus& status, std::int64_t now_unix_ns);
   std::vector<LogEvent> on_sample(const ais::StationSetpoint& setpoint, std::int64_t now_unix_ns);
 
-  /// The picture at now_unix_ns.
-  Snapshot snapshot(std::int64_t now_unix_ns) const;
+  /// The picture at now_unix_ns. Evaluates the alarm conditions and updates the alarm book
+  /// (hence not const); runs the CPA search if cpa_period_s has passed since the last one.
+  /// Cost: O(fleet) for the CPA tracks and, with_fleet, the rows (see cpa.h for the search).
+  /// @param with_fleet fill Snapshot::fleet (the fleet event, once per second), else only
+  ///   fleet_count.
+  Snapshot snapshot(std::int64_t now_unix_ns, bool with_fleet = false);
+
+  /// Acknowledges the listed alarm `id` (Alarm::id) at now_unix_ns: kAcked, kAlreadyAcked, or
+  /// kUnknown for an id not listed (nor held, alarm_book.h).
+  AckResult ack(std::string_view id, std::int64_t now_unix_ns) {
+    return alarms_.ack(id, now_unix_ns);
+  }
 
   /// The shell's DDS reader counts of topic t (copied into its TopicStatus by snapshot()).
   void set_link_stats(Topic t, const LinkCounts& counts) {
@@ -285,6 +430,7 @@ class MonitorCore {
   /// The offset the formation is measured against now.
   const control::ReferenceOffset& reference() const { return reference_; }
   const MonitorConfig& config() const { return config_; }
+  const ais::LocalNedFrame& frame() const { return frame_; }
 
  private:
   struct TopicState {
@@ -295,6 +441,41 @@ class MonitorCore {
     std::uint64_t burst = 0;                          ///< invalid samples in the current burst
     std::map<std::uint64_t, std::uint64_t> last_seq;  ///< stream key -> newest sequence number
   };
+  /// A link row's running numbers.
+  struct StreamKey {
+    Topic topic;
+    LinkRole role;
+    std::uint32_t key;
+    auto operator<=>(const StreamKey&) const = default;
+  };
+  struct Stream {
+    std::uint64_t received = 0, lost = 0;
+    std::optional<std::int64_t> newest_source_ns;
+    std::int64_t heard_ns = 0;  ///< monitor time of the newest sample
+    double period_s = 0.0;      ///< 0: unknown
+    std::uint64_t intervals = 0;
+    /// (monitor time, latency s) of the samples within the last period.
+    std::deque<std::pair<std::int64_t, double>> window;
+    double window_latency_sum_s = 0.0;
+    bool placeholder = false;  ///< listed before anything is heard, never expired
+  };
+  /// A fleet table row and its bookkeeping.
+  struct FleetEntry {
+    FleetVessel row;
+    std::int64_t heard_ns = 0;                              ///< monitor time of the newest sample
+    std::optional<std::int64_t> position_ns;                ///< source time of the newest position
+    std::optional<std::int64_t> newest_source_ns;           ///< of any sample
+    std::optional<Eigen::Vector2d> velocity_n_mps;          ///< over ground, NED, for the CPA
+    std::optional<std::uint64_t> seq_position, seq_static;  ///< traffic streams only
+    std::list<std::uint32_t>::iterator lru;
+  };
+  /// Consecutive saturated samples of one source.
+  struct SaturationRun {
+    std::optional<std::int64_t> since_ns;  ///< source time of the run's first sample
+    std::int64_t newest_ns = 0;
+    bool seen = false;
+    std::string axes;  ///< "x,y" of the newest sample
+  };
 
   TopicState& state(Topic t) { return topics_[static_cast<std::size_t>(t)]; }
   /// Step 1: counts, burst logging. @return true if valid.
@@ -303,15 +484,35 @@ class MonitorCore {
   /// Step 2 failure: counts and logs an unexpected MMSI.
   void unexpected(Topic t, std::uint32_t mmsi, std::string_view field, std::int64_t now_ns,
                   std::vector<LogEvent>& events);
-  /// Step 3: counts an accepted sample of stream `key`.
-  void accept(Topic t, std::uint64_t key, std::uint64_t seq, std::int64_t source_ns,
+  /// Step 3: counts an accepted sample of stream `key` (and its link row).
+  void accept(Topic t, LinkRole role, std::uint64_t key, std::uint64_t seq, std::int64_t source_ns,
               std::int64_t now_ns);
+  /// A sample of a link row: received, lost (already counted by the caller), latency, period.
+  void stream_sample(Stream& s, std::uint64_t lost, std::int64_t source_ns, std::int64_t now_ns,
+                     std::optional<std::int64_t> previous_source_ns);
   /// A follower_id heard (status or command); logs a second follower.
   void follower_heard(std::uint32_t follower_id, std::int64_t now_ns, const char* topic,
                       std::vector<LogEvent>& events);
   void prune(std::int64_t now_ns);
   /// Measures one state; false if no leader pose could be had for its time.
   bool measure(std::int64_t state_time_ns, const Eigen::Vector3d& eta_n);
+  FleetRole role_of(std::uint32_t mmsi) const;
+  /// The row of `mmsi`, created (dropping the least recently heard at max_vessels) if new;
+  /// marks it heard at now_ns.
+  FleetEntry& touch(std::uint32_t mmsi, std::int64_t now_ns);
+  void expire_fleet(std::int64_t now_ns);
+  /// A position part (PositionReport, OwnShipState) into its fleet row, if not older.
+  void fleet_position(FleetEntry& e, const ais::PositionReport& p, const ShipStatus& ship,
+                      std::optional<Eigen::Vector2d> velocity_n_mps);
+  void fleet_static(FleetEntry& e, const ais::StaticVoyageData& d);
+  /// Rule 4 bookkeeping of one traffic sample; @return its fleet row.
+  FleetEntry& traffic(Topic t, std::uint32_t mmsi, std::uint64_t seq, std::int64_t source_ns,
+                      std::int64_t now_ns);
+  /// The alarm conditions that hold at now_ns (invalid_detail: the invalid samples of the
+  /// last period, "" if none).
+  std::vector<AlarmCondition> conditions(std::int64_t now_ns, const std::string& invalid_detail);
+  void run_cpa(std::int64_t now_ns);
+  std::vector<LinkRow> link_rows(std::int64_t now_ns);
 
   MonitorConfig config_;
   ais::LocalNedFrame frame_;
@@ -336,16 +537,42 @@ class MonitorCore {
   std::map<std::uint32_t, std::int64_t> command_followers_ns_;
   std::set<std::uint32_t> unexpected_logged_;
   std::map<std::uint32_t, std::int64_t> unexpected_heard_ns_;
+  // Link rows.
+  std::map<StreamKey, Stream> streams_;
+  // Fleet table: rows by MMSI, and MMSIs from least to most recently heard.
+  std::unordered_map<std::uint32_t, FleetEntry> fleet_;
+  std::list<std::uint32_t> fleet_lru_;
+  std::uint64_t fleet_dropped_ = 0, fleet_expired_ = 0;
+  // Alarm inputs beyond the snapshot's picture.
+  SaturationRun status_saturation_, command_saturation_;
+  std::optional<std::uint32_t> rejected_follower_;
+  std::uint64_t rejected_baseline_ = 0;
+  std::optional<std::int64_t> rejected_rose_ns_;
+  std::uint64_t rejected_rise_ = 0;  ///< reports_rejected added in the newest rise
+  std::optional<std::int64_t> cpa_evaluated_ns_;
+  std::vector<CpaPair> cpa_pairs_;
+  CpaSearchStats cpa_stats_;
+  AlarmBook alarms_;
 };
 
-/// Logs alarms as they are raised and cleared: warn "alarm raised kind=... detail=..." for a
-/// kind not active at the previous call, info "alarm cleared kind=..." for one no longer active.
+/// Logs alarm state changes, from one Snapshot::alarms to the next: warn "alarm raised
+/// kind=... id=... severity=... detail=..." for a new occurrence, info "alarm cleared kind=...
+/// id=...", info "alarm active again kind=... id=..." for one back within the hold (the same
+/// alarm, not raised anew), info "alarm acknowledged kind=... id=... at_t_s=...". An alarm
+/// that left the list was cleared and acknowledged (alarm_book.h): whichever of the two it had
+/// not shown is logged then.
 class AlarmLog {
  public:
-  std::vector<LogEvent> update(const std::vector<Alarm>& active);
+  std::vector<LogEvent> update(const std::vector<Alarm>& listed);
 
  private:
-  std::set<AlarmKind> active_;
+  struct Seen {
+    AlarmKind kind;
+    double raised_t_s;
+    bool active, acked, listed;
+  };
+  std::map<std::string, Seen> seen_;
+  std::deque<std::string> gone_;  ///< ids that left the list, oldest first (bounded memory)
 };
 
 /// "status" every period, "final" at the end.

@@ -182,7 +182,8 @@ void run_fleet(const std::string& name, const std::string& profile, FleetRun* ou
   testing::Process monitor(
       args(ALONGSIDE_MONITOR_BIN,
            {"--status-out", stream_path.string(), "--steady-from-s", std::to_string(kSteadyS),
-            "--status-period-s", std::to_string(kStatusPeriodS), "--display", "off"}),
+            "--status-period-s", std::to_string(kStatusPeriodS), "--display", "off", "--http-port",
+            "0"}),
       dir / "monitor");
   testing::Process vessel(args(ALONGSIDE_VESSEL_BIN, {}), dir / "vessel");
   testing::Process follower(args(ALONGSIDE_FOLLOWER_BIN, {}), dir / "follower");

@@ -122,11 +122,12 @@ class Fleet {
     const testing::FleetArgs args(kScenario, testing::test_domain(), profiles.string(), kTimeScale,
                                   testing::epoch_ahead_ns(3.0));
     epoch_ns_ = args.epoch_unix_ns();
-    monitor_ = start("monitor", args(ALONGSIDE_MONITOR_BIN,
-                                     {"--status-out", stream_path_.string(), "--steady-from-s",
-                                      std::to_string(steady_from_s), "--status-period-s",
-                                      std::to_string(kStatusPeriodS), "--display", "off",
-                                      "--min-separation-m", std::to_string(kMinSeparationM)}));
+    monitor_ = start("monitor",
+                     args(ALONGSIDE_MONITOR_BIN,
+                          {"--status-out", stream_path_.string(), "--steady-from-s",
+                           std::to_string(steady_from_s), "--status-period-s",
+                           std::to_string(kStatusPeriodS), "--display", "off", "--min-separation-m",
+                           std::to_string(kMinSeparationM), "--http-port", "0"}));
     vessel_ = start("vessel", args(ALONGSIDE_VESSEL_BIN, {}));
     follower_ = start("follower",
                       args(ALONGSIDE_FOLLOWER_BIN,

@@ -37,8 +37,9 @@ alongside_add_gtest(follower_process_test
   LABELS integration)
 target_compile_definitions(follower_process_test PRIVATE
   ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
+  ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
-add_dependencies(follower_process_test alongside-follower)
+add_dependencies(follower_process_test alongside-follower alongside-vessel)
 
 # alongside-fleet: the real launcher starting the real leader, vessel and follower (found in
 # the build tree next to it) from a deployment file the test writes, on a test-unique domain.
@@ -89,3 +90,16 @@ alongside_add_gtest(fault_transport_test
   LABELS integration)
 target_compile_definitions(fault_transport_test PRIVATE
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+
+# alongside-monitor's console server (issue 6): the real process on a test-unique domain with an
+# ephemeral HTTP port; cpp-httplib clients, raw sockets (a console that stops reading) and a
+# real DDS reader of the StationSetpoints its operator commands publish.
+alongside_add_gtest(monitor_web_test
+  SOURCES monitor_web_test.cc
+  LIBS alongside::ais alongside::dds alongside::dds_runtime nlohmann_json::nlohmann_json
+    PkgConfig::CPP_HTTPLIB
+  LABELS integration)
+target_compile_definitions(monitor_web_test PRIVATE
+  ALONGSIDE_MONITOR_BIN="$<TARGET_FILE:alongside-monitor>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(monitor_web_test alongside-monitor)

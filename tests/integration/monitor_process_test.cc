@@ -60,8 +60,10 @@ fs::path scratch(const std::string& name) {
 /// A DDS domain no other test process holds while this one runs (tests/common/test_domain.h).
 int test_domain() { return testing::test_domain(); }
 
+/// The monitor's command line: an ephemeral console port, so monitors of parallel tests (and a
+/// demo on 8080) never collide.
 std::vector<std::string> monitor_args(std::vector<std::string> extra) {
-  extra.insert(extra.begin(), ALONGSIDE_MONITOR_BIN);
+  extra.insert(extra.begin(), {ALONGSIDE_MONITOR_BIN, "--http-port", "0"});
   return extra;
 }
 
@@ -167,9 +169,14 @@ class FakeFleet {
     ASSERT_TRUE(leader_out_.write(dds::to_dds(bad)));
   }
 
+  /// The stranger's AIS PositionReport (traffic for the fleet list, issue 6) and an
+  /// OwnShipState it has no business sending (unexpected).
   void send_stranger(std::int64_t now_ns) {
     ASSERT_TRUE(
         leader_out_.write(dds::to_dds(still_report(frame_, kStrangerMmsi, 0, now_ns, 50, 50, 0))));
+    ais::OwnShipState own;
+    own.position = still_report(frame_, kStrangerMmsi, 0, now_ns, 50, 50, 0);
+    ASSERT_TRUE(own_out_.write(dds::to_dds(own)));
   }
 
  private:
@@ -242,12 +249,14 @@ TEST(MonitorProcess, CountsAlarmsFormationAndFinalLineOnSigterm) {
   EXPECT_NEAR((*on_station)["formation"]["along_m"].get<double>(), 0.0, 1e-3);
   EXPECT_NEAR((*on_station)["formation"]["across_m"].get<double>(), 0.0, 1e-3);
 
-  // Phase 2: 0.1 m ahead of the station; one malformed report and one from a stranger.
+  // Phase 2: 0.1 m ahead of the station; one malformed report, and a stranger's AIS report
+  // (traffic, not an error) and own-ship state (unexpected).
   const auto shifted = [](const json& l) {
     return !l["formation"].is_null() &&
            std::abs(l["formation"]["along_m"].get<double>() - 0.1) < 1e-3 &&
            l["topics"]["position_report"]["rejected"] == 1 &&
-           l["topics"]["position_report"]["unexpected_mmsi"] == 1 &&
+           l["topics"]["position_report"]["traffic"] == 1 &&
+           l["topics"]["own_ship_state"]["unexpected_mmsi"] == 1 &&
            has_alarm(l, "second_follower") && has_alarm(l, "unexpected_mmsi");
   };
   const std::optional<json> got = run_until(0.1, -1.0, shifted, 10s, [&](int i) {
@@ -260,7 +269,8 @@ TEST(MonitorProcess, CountsAlarmsFormationAndFinalLineOnSigterm) {
   const json& l = *got;
   EXPECT_NEAR(l["formation"]["across_m"].get<double>(), 0.0, 1e-3);
   EXPECT_NEAR(l["formation"]["heading_rad"].get<double>(), 0.0, 1e-6);
-  EXPECT_EQ(l["rejected_total"], 2);
+  EXPECT_EQ(l["rejected_total"], 2);  // the malformed report and the stranger's own-ship state
+  EXPECT_EQ(l["topics"]["position_report"]["unexpected_mmsi"], 0);
   EXPECT_GT(l["topics"]["position_report"]["accepted"].get<int>(), 10);
   EXPECT_GT(l["topics"]["own_ship_state"]["accepted"].get<int>(), 10);
   EXPECT_GT(l["topics"]["coordination_status"]["accepted"].get<int>(), 2);

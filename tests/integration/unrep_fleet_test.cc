@@ -105,8 +105,9 @@ TEST(UnrepFleet, FourProcessesConvergeLikeTheSimulatorRejectNothingAndStopOnSigt
   const testing::FleetArgs args(kScenario, testing::test_domain(), ALONGSIDE_PROFILES_FILE,
                                 kTimeScale, testing::epoch_ahead_ns(3.0));
   testing::Process monitor(
-      args(ALONGSIDE_MONITOR_BIN, {"--status-out", stream.string(), "--steady-from-s",
-                                   std::to_string(kSteadyFromS), "--display", "off"}),
+      args(ALONGSIDE_MONITOR_BIN,
+           {"--status-out", stream.string(), "--steady-from-s", std::to_string(kSteadyFromS),
+            "--display", "off", "--http-port", "0"}),
       dir / "monitor");
   testing::Process vessel(args(ALONGSIDE_VESSEL_BIN, {}), dir / "vessel");
   testing::Process follower(args(ALONGSIDE_FOLLOWER_BIN, {}), dir / "follower");

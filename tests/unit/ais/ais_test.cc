@@ -397,6 +397,14 @@ TEST(AisLinkValidateTest, ThrustSetpointStatus) {
   s.feedback = static_cast<Feedback>(3);
   EXPECT_EQ(validate(s).error().field, "StationSetpoint.feedback");
   s.feedback = Feedback::kState;
+  s.action = static_cast<StationAction>(4);
+  EXPECT_EQ(validate(s).error().field, "StationSetpoint.action");
+  s.action = StationAction::kSwitchScheme;
+  EXPECT_TRUE(validate(s).ok());
+  s.scheme = Scheme::kUnspecified;  // a scheme switch must name the scheme
+  EXPECT_EQ(validate(s).error().field, "StationSetpoint.scheme");
+  s.action = StationAction::kApproach;
+  EXPECT_TRUE(validate(s).ok());
   s.leader_mmsi = 1;
   EXPECT_EQ(validate(s).error().field, "StationSetpoint.leader_mmsi");
 
@@ -408,6 +416,16 @@ TEST(AisLinkValidateTest, ThrustSetpointStatus) {
   st.saturation_fraction = 1.5;
   EXPECT_EQ(validate(st).error().field, "CoordinationStatus.saturation_fraction");
   st.saturation_fraction = 0.0;
+  st.leader_estimate_latitude_deg = 91.0;  // n/a is fine while not valid
+  EXPECT_TRUE(validate(st).ok());
+  st.leader_estimate_valid = true;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.leader_estimate_latitude_deg");
+  st.leader_estimate_latitude_deg = 63.0;
+  st.leader_estimate_longitude_deg = 10.0;
+  st.leader_estimate_heading_rad = kNan;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.leader_estimate_heading_rad");
+  st.leader_estimate_heading_rad = 1.0;
+  EXPECT_TRUE(validate(st).ok());
   st.mode = static_cast<CoordinationMode>(9);
   EXPECT_EQ(validate(st).error().field, "CoordinationStatus.mode");
   st.mode = CoordinationMode::kSafe;

@@ -121,7 +121,8 @@ ais::StationSetpoint plain_setpoint() {
           1.5707963267948966,
           -0.125,
           ais::Scheme::kVirtualVehicle,
-          ais::Feedback::kOutput};
+          ais::Feedback::kOutput,
+          ais::StationAction::kBreakAway};
 }
 
 ais::CoordinationStatus plain_status() {
@@ -164,6 +165,11 @@ ais::CoordinationStatus plain_status() {
   s.saturated_y = false;
   s.saturated_z = true;
   s.saturation_fraction = 0.2;
+  s.leader_estimate_valid = true;
+  s.leader_estimate_latitude_deg = 63.4305;
+  s.leader_estimate_longitude_deg = 10.3951;
+  s.leader_estimate_heading_rad = 1.25;
+  s.broken_away = true;
   return s;
 }
 

@@ -4,14 +4,22 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <iostream>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include "common/ais/position_fix.h"
 #include "common/ais/units.h"
 #include "common/ais/validate.h"
 #include "common/config/scenario_loader.h"
+#include "common/control/measurement_front_end.h"
+#include "common/model/angles.h"
+#include "common/model/plant.h"
+#include "common/model/rotation.h"
 #include "common/sim/scenario_setup.h"
 
 namespace alongside::follower {
@@ -72,6 +80,8 @@ TEST(SampleGate, RejectsEachReasonAndCountsIt) {
   ASSERT_TRUE(gate.accept(report(kIds.leader_mmsi, 5, 0, 0, 0)));
   auto lat95 = report(kIds.leader_mmsi, 6, 0, 0, 0);
   lat95.latitude_deg = 95.0;
+  auto traffic_lat95 = report(999'000'002, 6, 0, 0, 0);
+  traffic_lat95.latitude_deg = 95.0;
   auto nan_sog = report(kIds.leader_mmsi, 6, 0, 0, 0);
   nan_sog.sog_kn = std::numeric_limits<double>::quiet_NaN();
   auto inf_lon = report(kIds.leader_mmsi, 6, 0, 0, 0);
@@ -88,7 +98,8 @@ TEST(SampleGate, RejectsEachReasonAndCountsIt) {
       {"inf longitude", inf_lon, Reject::kInvalid},
       {"n/a position", no_pos, Reject::kNoPosition},
       {"n/a heading", no_heading, Reject::kNoHeading},
-      {"stranger", report(999'000'001, 6, 0, 0, 0), Reject::kUnexpectedMmsi},
+      {"stranger (AIS traffic)", report(999'000'001, 6, 0, 0, 0), Reject::kTraffic},
+      {"traffic with a bad field", traffic_lat95, Reject::kTraffic},
       {"own vessel's AIS", report(kIds.vessel_mmsi, 6, 0, 0, 0), Reject::kOwnVessel},
       {"duplicate", report(kIds.leader_mmsi, 5, 0, 0, 0), Reject::kDuplicate},
       {"older sequence", report(kIds.leader_mmsi, 4, 0, 0, 0), Reject::kOutOfOrder},
@@ -106,11 +117,12 @@ TEST(SampleGate, RejectsEachReasonAndCountsIt) {
   EXPECT_EQ(n.of(Reject::kInvalid), 3U);
   EXPECT_EQ(n.of(Reject::kNoPosition), 1U);
   EXPECT_EQ(n.of(Reject::kNoHeading), 1U);
-  EXPECT_EQ(n.of(Reject::kUnexpectedMmsi), 1U);
+  EXPECT_EQ(n.of(Reject::kTraffic), 2U);
+  EXPECT_EQ(n.of(Reject::kUnexpectedMmsi), 0U);
   EXPECT_EQ(n.of(Reject::kOwnVessel), 1U);
   EXPECT_EQ(n.of(Reject::kDuplicate), 1U);
   EXPECT_EQ(n.of(Reject::kOutOfOrder), 2U);
-  EXPECT_EQ(n.errors(), 9U);  // own-vessel reports are not errors
+  EXPECT_EQ(n.errors(), 8U);  // own-vessel reports and traffic are not errors
   // The invalid one names the field.
   EXPECT_NE(gate.accept(lat95).detail.find("latitude_deg"), std::string::npos);
   // Still accepting newer ones, with the gap counted as lost.
@@ -382,7 +394,7 @@ TEST(BetweenSamples, OwnPoseWithoutVelocityUsesTheTwoNewestFixesAndNeverGoesBack
 
 TEST(ModeMachine, CoastsGoesSafeRejoinsAndSettlesOnTheConfiguredThresholds) {
   using M = ais::CoordinationMode;
-  ModeConfig config;  // coast 1 s, safe 10 s, rejoin ramp 5 s, 0.1 m / 5 s
+  ModeConfig config;                           // coast 1 s, safe 10 s, rejoin ramp 5 s, 0.1 m / 5 s
   config.safe_policy = SafePolicy::kSlowDown;  // over 5 s (the default policy is break_away)
   ModeMachine m(config);
   EXPECT_FALSE(m.step(0.0, false, std::nullopt, std::nullopt).has_value());
@@ -562,6 +574,609 @@ TEST(LinkTracker, RateAndSaturationFraction) {
   EXPECT_TRUE(sat[0]);
   EXPECT_FALSE(sat[1]);
   EXPECT_FALSE(saturation(Eigen::Vector3d(3, 0, 0), std::nullopt)[0]);
+}
+
+// ---- operator commands (StationControl) and the leader estimate -------------------------------
+
+sim::SimulationSetup scenario(const char* id) {
+  return sim::setup_from_config(config::load_scenario(id));
+}
+
+ais::StationSetpoint command(ais::StationAction action, double d = 0.0, double gamma = 0.0) {
+  ais::StationSetpoint sp;
+  sp.vessel_mmsi = kIds.vessel_mmsi;
+  sp.leader_mmsi = kIds.leader_mmsi;
+  sp.action = action;
+  sp.distance_m = d;
+  sp.bearing_rad = gamma;
+  return sp;
+}
+
+/// The t5.x leader's track, exactly: N = U t, E = A sin(w t), heading along the tangent.
+struct SineTrack {
+  double u = 0.1, a = 1.0, w = 0.1;
+  Eigen::Vector3d pose(double t) const {
+    return {u * t, a * std::sin(w * t), std::atan2(a * w * std::cos(w * t), u)};
+  }
+  Eigen::Vector3d rate(double t) const {
+    const double de = a * w * std::cos(w * t), dde = -a * w * w * std::sin(w * t);
+    return {u, de, u * dde / (u * u + de * de)};
+  }
+};
+
+/// One control step's record of the closed loop.
+struct Record {
+  double t_s = 0.0;
+  Eigen::Vector3d tau_b;
+  double error_m = 0.0;           ///< |x - x_r| against the station in force (true leader)
+  double shaped_error_m = 0.0;    ///< |e| the scheme saw: x - x_r' (the gliding reference)
+  double estimate_error_m = 0.0;  ///< |x_hat_m - x_m| horizontal
+  double distance_m = 0.0;        ///< follower - leader
+};
+
+/// The follower's plant (the scenario's Cybership II, RK4 at the plant rate) under a
+/// StationControl at the control rate, every measurement exact at every step (sim::run's
+/// no-link case), the leader on SineTrack (the scenario's leader, t5.x), the follower from the
+/// scenario's initial state.
+class Loop {
+ public:
+  Loop(const sim::SimulationSetup& setup, StationControl& control)
+      : setup_(setup),
+        plant_(setup.follower_params),
+        control_(control),
+        x_(setup.follower_initial) {}
+  /// Runs to t_end_s; `before(t)` runs before each control step (the operator's moment).
+  void run_to(double t_end_s, const std::function<void(double)>& before = {}) {
+    const double dt = 1.0 / setup_.control_rate_hz;
+    const int sub = static_cast<int>(std::lround(setup_.plant_rate_hz / setup_.control_rate_hz));
+    while (t_ < t_end_s - 1e-9) {
+      if (before) before(t_);
+      control::CoordinationMeasurements m;
+      m.t_s = t_;
+      const Eigen::Vector3d x_m = track_.pose(t_);
+      m.leader_eta_n = x_m;
+      m.reported.leader_eta_dot_n = track_.rate(t_);
+      m.follower_eta_n = x_.eta_n;
+      m.follower_eta_dot_n = x_.eta_dot_n();
+      m.reported.follower_eta_dot_n = x_.eta_dot_n();
+      const control::CoordinationCommand c = control_.step(m, dt);
+      Record r;
+      r.t_s = t_;
+      r.tau_b = c.tau_b;
+      const Eigen::Vector3d x_r = control::reference_pose(x_m, control_.station());
+      r.error_m = (x_.eta_n - x_r).head<2>().norm();
+      r.shaped_error_m = c.estimates.e_n.head<2>().norm();
+      r.estimate_error_m = (control_.leader_estimate_n()->head<2>() - x_m.head<2>()).norm();
+      r.distance_m = (x_.eta_n - x_m).head<2>().norm();
+      records.push_back(r);
+      for (int i = 0; i < sub; ++i) {
+        x_ = model::step_rk4(plant_, x_, c.tau_b, Eigen::Vector3d::Zero(), model::OceanCurrent{},
+                             t_ + i * dt / sub, dt / sub);
+      }
+      t_ += dt;
+    }
+  }
+  std::vector<Record> records;
+
+ private:
+  sim::SimulationSetup setup_;
+  model::VesselModel plant_;
+  StationControl& control_;
+  SineTrack track_;
+  model::VesselState x_;
+  double t_ = 0.0;
+};
+
+/// Whether step time t (a sum of control periods, off by rounding) is in [from, to).
+bool in_window(double t, double from, double to) { return t >= from - 1e-6 && t < to - 1e-6; }
+/// Whether step time t is the instant at_s.
+bool at(double t, double at_s) { return std::abs(t - at_s) < 1e-6; }
+
+/// Largest |tau_k - tau_(k-1)| (any axis) over records with t in [from, to).
+double max_thrust_step(const std::vector<Record>& r, double from, double to) {
+  double m = 0.0;
+  for (std::size_t k = 1; k < r.size(); ++k) {
+    if (in_window(r[k].t_s, from, to)) {
+      m = std::max(m, (r[k].tau_b - r[k - 1].tau_b).cwiseAbs().maxCoeff());
+    }
+  }
+  return m;
+}
+/// Largest per-axis range (max - min) of the thrust over [from, to): the steady command spread.
+double thrust_spread(const std::vector<Record>& r, double from, double to) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const Record& x : r) {
+    if (in_window(x.t_s, from, to)) {
+      lo = lo.cwiseMin(x.tau_b);
+      hi = hi.cwiseMax(x.tau_b);
+    }
+  }
+  return (hi - lo).maxCoeff();
+}
+double max_of(const std::vector<Record>& r, double from, double to, double Record::*field) {
+  double m = 0.0;
+  for (const Record& x : r) {
+    if (in_window(x.t_s, from, to)) m = std::max(m, x.*field);
+  }
+  return m;
+}
+
+// The station change's glide (MeasurementFrontEnd::glide_to, what StationControl uses): the
+// shaped reference x_r' goes on from where it was, not from the follower (1 cm off it here: the
+// tracking error an observer's L2 would turn into a thrust step), waits for a leader report
+// (a step between reports neither applies nor ends it), and glides to the new station.
+TEST(FrontEndGlide, KeepsTheShapedReferenceContinuousAndEndsOnTheNewStation) {
+  control::MeasurementFrontEnd fe(control::ReferenceOffset{1.0, -kPi / 2, 0.0});
+  control::CoordinationMeasurements m;
+  m.leader_eta_n = Eigen::Vector3d::Zero();
+  m.follower_eta_n = Eigen::Vector3d(0.0, -1.01, 0.0);
+  ASSERT_NEAR(fe.process(m, 0.01, false).x_r_n->y(), -1.0, 1e-12);
+  fe.glide_to(control::ReferenceOffset{2.0, -kPi / 2, 0.0}, control::DynamicSyncParams{});
+  EXPECT_EQ(fe.reference().distance_m, 2.0);
+  control::CoordinationMeasurements between = m;
+  between.leader_eta_n.reset();
+  fe.process(between, 0.01, false);
+  EXPECT_TRUE(fe.dynamic_sync_enabled()) << "a step without a report ended the glide";
+  const control::MeasurementFrontEnd::Processed first = fe.process(m, 0.01, false);
+  ASSERT_TRUE(first.x_r_n);
+  EXPECT_NEAR(first.x_r_n->y(), -1.0, 1e-12) << "not continuous";
+  EXPECT_NEAR(fe.last_sync_offset_n().y(), 1.0, 1e-12);
+  double lowest = 0.0;
+  int k = 0;
+  for (; k < 100000 && fe.dynamic_sync_enabled(); ++k) {
+    const control::MeasurementFrontEnd::Processed p = fe.process(m, 0.01, false);
+    lowest = std::min(lowest, p.x_r_n->y());
+  }
+  EXPECT_FALSE(fe.dynamic_sync_enabled()) << "still gliding after " << 0.01 * k << " s";
+  EXPECT_NEAR(fe.process(m, 0.01, false).x_r_n->y(), -2.0, 1e-4);
+  EXPECT_GT(lowest, -2.1) << "overshot the new station by more than (4.80)'s few per cent";
+  EXPECT_THROW(fe.glide_to(control::ReferenceOffset{std::nan(""), 0.0, 0.0}, {}),
+               std::invalid_argument);
+  EXPECT_EQ(fe.reference().distance_m, 2.0);
+
+  // Before any report there is no reference to go on from: the glide starts at the follower.
+  control::MeasurementFrontEnd cold(control::ReferenceOffset{1.0, -kPi / 2, 0.0});
+  cold.glide_to(control::ReferenceOffset{3.0, -kPi / 2, 0.0}, control::DynamicSyncParams{});
+  EXPECT_NEAR(cold.process(m, 0.01, false).x_r_n->y(), -1.01, 1e-12);
+}
+
+TEST(LeaderPoseEstimate, InvertsTheStationAndTakesTheShapingOff) {
+  // Leader at [10, 5] heading east (pi/2), station 2 m to starboard (gamma = pi/2: south),
+  // heading offset 0.1: x_r = [8, 5, pi/2 + 0.1]; a glide shaping of [0.3, -0.2, 0.05].
+  const control::ReferenceOffset offset{2.0, kPi / 2, 0.1};
+  const Eigen::Vector3d x_m(10.0, 5.0, kPi / 2);
+  const Eigen::Vector3d x_r = control::reference_pose(x_m, offset);
+  ASSERT_NEAR(x_r.x(), 8.0, 1e-12);
+  const Eigen::Vector3d eps(0.3, -0.2, 0.05);
+  control::CoordinationEstimates oc;  // x = x_r' + e, e_hat = e - [0.01, 0, 0]
+  oc.e_n = Eigen::Vector3d(0.5, 0.5, 0.0);
+  oc.x_r_n = x_r + eps + Eigen::Vector3d(0.01, 0.0, 0.0);  // measured x_r' off the estimate
+  oc.e_hat_n = oc.e_n + Eigen::Vector3d(0.01, 0.0, 0.0);
+  const Eigen::Vector3d got_oc =
+      leader_pose_estimate(sim::Scheme::kObserverController, oc, eps, offset);
+  EXPECT_LT((got_oc - x_m).norm(), 1e-12) << got_oc.transpose();
+  control::CoordinationEstimates vv;
+  vv.x_v_n = x_r + eps;
+  vv.x_r_n = Eigen::Vector3d(99, 99, 0);  // not used: the virtual vehicle is the estimate
+  const Eigen::Vector3d got_vv =
+      leader_pose_estimate(sim::Scheme::kVirtualVehicle, vv, eps, offset);
+  EXPECT_LT((got_vv - x_m).norm(), 1e-12) << got_vv.transpose();
+}
+
+TEST(Builders, StatusCarriesTheLeaderEstimateInWgs84AndBrokenAway) {
+  StatusInput in;
+  in.ids = kIds;
+  in.source_time_ns = 2'000'000'000;
+  ais::CoordinationStatus none = make_status(in);
+  EXPECT_FALSE(none.leader_estimate_valid);
+  EXPECT_EQ(none.leader_estimate_latitude_deg, 91.0);
+  EXPECT_EQ(none.leader_estimate_longitude_deg, 181.0);
+  EXPECT_FALSE(none.broken_away);
+  EXPECT_TRUE(ais::validate(none).ok());
+
+  in.frame = &frame();
+  in.leader_estimate_n = Eigen::Vector3d(120.0, -40.0, -0.1);  // a continuous heading < 0
+  in.broken_away = true;
+  const ais::CoordinationStatus s = make_status(in);
+  ASSERT_TRUE(s.leader_estimate_valid);
+  EXPECT_TRUE(ais::validate(s).ok()) << ais::validate(s).error().message();
+  const ais::GeoPoint p{s.leader_estimate_latitude_deg, s.leader_estimate_longitude_deg};
+  const Eigen::Vector2d back = frame().to_ned_2d(p);
+  EXPECT_NEAR(back.x(), 120.0, 1e-6);
+  EXPECT_NEAR(back.y(), -40.0, 1e-6);
+  EXPECT_GE(s.leader_estimate_heading_rad, 0.0);
+  EXPECT_LT(s.leader_estimate_heading_rad, 2 * kPi);
+  EXPECT_NEAR(model::wrap_to_pi(frame().heading_in_frame(p, s.leader_estimate_heading_rad) + 0.1),
+              0.0, 1e-9);
+  EXPECT_TRUE(s.broken_away);
+}
+
+// A station change glides (dynamic synchronization from the actual offset) for either scheme:
+// the reference the scheme tracks moves smoothly (its error stays at centimetres), the thrust
+// has no step, and the follower arrives at the new station. The same change by a bare
+// set_reference (the reference stepping by 1 m) is the contrast.
+struct SchemeCase {
+  const char* scenario;
+  double steady_error_m;  ///< the scheme's steady error on the track (coordination.md 8b)
+};
+class BothSchemes : public ::testing::TestWithParam<SchemeCase> {};
+
+TEST_P(BothSchemes, SetStationGlidesFromTheActualOffsetWithoutAThrustStep) {
+  const sim::SimulationSetup setup = scenario(GetParam().scenario);
+  const double steady_m = GetParam().steady_error_m;
+  const auto change_at = [](double t) { return at(t, 60.0); };
+  StationControl glide(setup, ModeConfig{});
+  Loop loop(setup, glide);
+  CommandOutcome outcome;
+  loop.run_to(140.0, [&](double t) {
+    if (change_at(t)) {
+      outcome = glide.apply(command(ais::StationAction::kSetStation, 2.0, -kPi / 2),
+                            ais::CoordinationMode::kCoordinating);
+    }
+  });
+  ASSERT_TRUE(outcome.applied) << outcome.detail;
+  EXPECT_EQ(glide.station().distance_m, 2.0);
+  // The contrast: the reference stepped by 1 m (what a bare set_reference did before).
+  StationControl bare(setup, ModeConfig{});
+  Loop stepped(setup, bare);
+  stepped.run_to(61.0, [&](double t) {
+    if (change_at(t)) bare.law().set_reference(control::ReferenceOffset{2.0, -kPi / 2, 0.0});
+  });
+
+  const auto& r = loop.records;
+  const double spread = thrust_spread(r, 30.0, 60.0);
+  const double steady_step = max_thrust_step(r, 30.0, 60.0);
+  const double glide_step = max_thrust_step(r, 60.0, 140.0);
+  const double bare_step = max_thrust_step(stepped.records, 60.0, 61.0);
+  const double shaped = max_of(r, 60.0, 140.0, &Record::shaped_error_m);
+  const double estimate = max_of(r, 30.0, 140.0, &Record::estimate_error_m);
+  std::cout << "[ station  ] " << GetParam().scenario << " 1 -> 2 m: max thrust step " << glide_step
+            << " N (steady " << steady_step << " N, steady spread " << spread
+            << " N; bare set_reference " << bare_step << " N), max |e| against the gliding "
+            << "reference " << shaped << " m, error at 140 s " << r.back().error_m
+            << " m, leader estimate off by <= " << estimate << " m\n";
+  // The largest step of the glide is its end (MeasurementFrontEnd switches the shaping off
+  // under 0.1 mm), a few per cent of the steady spread; the observer-controller's bare step is
+  // K_p (and M* L2) times 1 m, the virtual vehicle filters it through x_v.
+  EXPECT_LT(glide_step, 0.1 * spread) << "a thrust step at the station change";
+  EXPECT_LT(glide_step, 0.05 * bare_step);
+  EXPECT_LT(shaped, 2.0 * steady_m + 0.02) << "the reference the scheme tracks jumped";
+  EXPECT_LT(r.back().error_m, 2.0 * steady_m) << "not at the new station after 80 s";
+  EXPECT_NEAR(r.back().distance_m, 2.0, 2.0 * steady_m);
+  // The estimate of the leader ignores the glide's shaping.
+  EXPECT_LT(estimate, 2.0 * steady_m + 0.02);
+}
+
+// The scheme switch is bumpless: the incoming scheme (restarted from the measurements) takes over
+// at the next step, the thrust cross-fading from the outgoing one; the thrust has no step and
+// the follower stays at its station. Both ways, on t5.2's gains (good for both schemes; t5.1's
+// observer-controller gains leave the virtual vehicle 1 m behind, see the next test).
+TEST(StationControl, SwitchSchemeBothWaysIsBumplessAndStaysOnStation) {
+  const sim::SimulationSetup setup = scenario("t5.2");  // virtual vehicle, state feedback
+  for (const double ramp_s : {5.0, 0.0}) {
+    StationOptions options;
+    options.switch_ramp_s = ramp_s;
+    StationControl control(setup, ModeConfig{}, options);
+    Loop loop(setup, control);
+    std::vector<CommandOutcome> outcomes;
+    loop.run_to(180.0, [&](double t) {
+      if (at(t, 60.0)) {
+        outcomes.push_back(control.apply(command(ais::StationAction::kSwitchScheme),
+                                         ais::CoordinationMode::kCoordinating));
+      }
+      if (at(t, 120.0)) {
+        ais::StationSetpoint sp = command(ais::StationAction::kSwitchScheme);
+        sp.scheme = ais::Scheme::kVirtualVehicle;
+        outcomes.push_back(control.apply(sp, ais::CoordinationMode::kCoordinating));
+      }
+    });
+    // command() leaves scheme unspecified: validate() refuses that with kSwitchScheme (the gate
+    // drops it); StationControl reads it as the observer-controller.
+    ASSERT_EQ(outcomes.size(), 2U);
+    EXPECT_TRUE(outcomes[0].applied) << outcomes[0].detail;
+    EXPECT_TRUE(outcomes[1].applied) << outcomes[1].detail;
+    EXPECT_EQ(control.scheme(), sim::Scheme::kVirtualVehicle);
+    EXPECT_FALSE(control.cross_fading());
+    const auto& r = loop.records;
+    const double spread = thrust_spread(r, 30.0, 60.0);
+    const double steady_step = max_thrust_step(r, 30.0, 60.0);
+    const double to_oc = max_thrust_step(r, 60.0, 70.0);
+    const double to_vv = max_thrust_step(r, 120.0, 130.0);
+    const double err_oc = max_of(r, 60.0, 120.0, &Record::error_m);
+    const double err_vv = max_of(r, 120.0, 180.0, &Record::error_m);
+    const double steady_err = max_of(r, 30.0, 60.0, &Record::error_m);
+    const double estimate = max_of(r, 30.0, 180.0, &Record::estimate_error_m);
+    std::cout << "[ switch   ] t5.2 ramp " << ramp_s << " s: max thrust step vv->oc " << to_oc
+              << " N, oc->vv " << to_vv << " N (steady step " << steady_step << " N, steady spread "
+              << spread << " N); max |e| steady " << steady_err << " m, under oc " << err_oc
+              << " m, back under vv " << err_vv << " m; leader estimate off by <= " << estimate
+              << " m\n";
+    if (ramp_s > 0.0) {
+      EXPECT_LT(to_oc, 0.1 * spread);
+      EXPECT_LT(to_vv, 0.1 * spread);
+    } else {
+      // At once: the restarted scheme's first command against the outgoing one's. The
+      // observer-controller starts on the measured state and the reported velocity, but with
+      // no estimate of the reference's acceleration yet (x_ddot_r_hat = 0 at e_tilde = 0):
+      // about M* |x_ddot_r| (0.26 N on the sine); the virtual vehicle restarts on the follower (x_v
+      // = x) moving at the reported velocity, but its thesis-form feedforward x_ddot_v' = -L1
+      // x_dot_r on the reference (coordination.md 8b) drops the K_p e that balanced it: about M* L1
+      // |x_dot_r| (3.6 N surge here). With z at rest instead (a fresh virtual vehicle) it was 16.6
+      // N.
+      EXPECT_LT(to_oc, 0.5 * spread);
+      EXPECT_LT(to_vv, 6.0 * spread);
+    }
+    EXPECT_LT(err_oc, steady_err + 0.02);
+    EXPECT_LT(err_vv, steady_err + 0.02);
+    EXPECT_LT(estimate, 0.1);
+  }
+}
+
+// "Same gains" is the default; the thesis tunes each scheme apart. t5.1's observer-controller
+// gains in the virtual vehicle lag by K_p^-1 M* L1 x_dot_r (coordination.md 8b): with
+// --switch-config t5.2 the switch uses t5.2's gains and stays on station.
+TEST(StationControl, SwitchConfigGivesTheIncomingSchemeItsOwnGains) {
+  const sim::SimulationSetup setup = scenario("t5.1");
+  double err[2] = {0.0, 0.0};
+  for (int with_alt = 0; with_alt < 2; ++with_alt) {
+    StationOptions options;
+    if (with_alt) options.switch_setup = scenario("t5.2");
+    StationControl control(setup, ModeConfig{}, options);
+    Loop loop(setup, control);
+    ais::StationSetpoint sp = command(ais::StationAction::kSwitchScheme);
+    sp.scheme = ais::Scheme::kVirtualVehicle;
+    loop.run_to(150.0, [&](double t) {
+      if (at(t, 60.0)) {
+        EXPECT_TRUE(control.apply(sp, ais::CoordinationMode::kCoordinating).applied);
+      }
+    });
+    EXPECT_EQ(control.scheme(), sim::Scheme::kVirtualVehicle);
+    err[with_alt] = max_of(loop.records, 100.0, 150.0, &Record::error_m);
+  }
+  std::cout << "[ switch   ] t5.1 oc -> vv: max |e| 100-150 s with t5.1's gains " << err[0]
+            << " m, with --switch-config t5.2 " << err[1] << " m\n";
+  EXPECT_GT(err[0], 0.3);
+  EXPECT_LT(err[1], 0.1);
+  // A switch config must name the other scheme with the same feedback.
+  StationOptions same;
+  same.switch_setup = scenario("t5.1");
+  EXPECT_THROW(StationControl(setup, ModeConfig{}, same), std::invalid_argument);
+  StationOptions other_feedback;
+  other_feedback.switch_setup = scenario("t4.2");  // virtual vehicle, output feedback
+  EXPECT_THROW(StationControl(setup, ModeConfig{}, other_feedback), std::invalid_argument);
+}
+
+TEST_P(BothSchemes, BreakAwayGlidesOutKeepingTheStationAndApproachGlidesBack) {
+  const sim::SimulationSetup setup = scenario(GetParam().scenario);
+  const double steady_m = GetParam().steady_error_m;
+  StationControl control(setup, ModeConfig{});  // break-away distance 0: 3 d
+  Loop loop(setup, control);
+  std::vector<CommandOutcome> out;
+  std::vector<BreakAway> broken;
+  loop.run_to(60.0);
+  out.push_back(
+      control.apply(command(ais::StationAction::kBreakAway), ais::CoordinationMode::kCoordinating));
+  broken.push_back(control.broken_away());
+  EXPECT_EQ(control.station().distance_m, 3.0);
+  ASSERT_TRUE(control.kept_station());
+  EXPECT_EQ(control.kept_station()->distance_m, 1.0);
+  EXPECT_NEAR(control.station().bearing_rad, -kPi / 2, 1e-12);
+  // Again: a no-op, counted applied.
+  out.push_back(
+      control.apply(command(ais::StationAction::kBreakAway), ais::CoordinationMode::kCoordinating));
+  EXPECT_EQ(control.station().distance_m, 3.0);
+  loop.run_to(140.0);
+  const double away_distance = loop.records.back().distance_m;
+  out.push_back(
+      control.apply(command(ais::StationAction::kApproach), ais::CoordinationMode::kCoordinating));
+  broken.push_back(control.broken_away());
+  loop.run_to(220.0);
+  for (const CommandOutcome& o : out) EXPECT_TRUE(o.applied) << o.detail;
+  EXPECT_EQ(broken[0], BreakAway::kOperator);
+  EXPECT_EQ(broken[1], BreakAway::kNone);
+  EXPECT_EQ(control.station().distance_m, 1.0);
+  EXPECT_FALSE(control.kept_station());
+  const auto& r = loop.records;
+  const double spread = thrust_spread(r, 30.0, 60.0);
+  const double step = max_thrust_step(r, 60.0, 220.0);
+  std::cout << "[ break    ] " << GetParam().scenario << ": distance out " << away_distance
+            << " m, back " << r.back().distance_m << " m; max thrust step " << step
+            << " N (steady spread " << spread << " N)\n";
+  EXPECT_NEAR(away_distance, 3.0, 2.0 * steady_m + 0.02);
+  EXPECT_NEAR(r.back().distance_m, 1.0, 2.0 * steady_m);
+  EXPECT_LT(step, 0.2 * spread);
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, BothSchemes,
+                         ::testing::Values(SchemeCase{"t5.1", 0.01}, SchemeCase{"t5.2", 0.055}),
+                         [](const ::testing::TestParamInfo<SchemeCase>& p) {
+                           return std::string(p.param.scenario[3] == '1' ? "ObserverController"
+                                                                         : "VirtualVehicle");
+                         });
+
+TEST(StationControl, RefusesWhatItMustAndSaysWhy) {
+  sim::SimulationSetup setup = scenario("t5.1");
+  setup.min_separation_m = 0.5;
+  StationControl c(setup, ModeConfig{});
+  const auto M = ais::CoordinationMode::kCoordinating;
+  // Another feedback, for any action.
+  ais::StationSetpoint fb = command(ais::StationAction::kSetStation, 2.0);
+  fb.feedback = ais::Feedback::kOutput;
+  CommandOutcome o = c.apply(fb, M);
+  EXPECT_FALSE(o.applied);
+  EXPECT_NE(o.detail.find("feedback"), std::string::npos) << o.detail;
+  ais::StationSetpoint sw_fb = command(ais::StationAction::kSwitchScheme);
+  sw_fb.scheme = ais::Scheme::kVirtualVehicle;
+  sw_fb.feedback = ais::Feedback::kOutput;
+  EXPECT_FALSE(c.apply(sw_fb, M).applied);
+  // A set_station naming the other scheme (the switch is its own action); the running one is
+  // fine.
+  ais::StationSetpoint other = command(ais::StationAction::kSetStation, 2.0);
+  other.scheme = ais::Scheme::kVirtualVehicle;
+  o = c.apply(other, M);
+  EXPECT_FALSE(o.applied);
+  EXPECT_NE(o.detail.find("switch_scheme"), std::string::npos) << o.detail;
+  other.scheme = ais::Scheme::kObserverController;
+  other.feedback = ais::Feedback::kState;
+  EXPECT_TRUE(c.apply(other, M).applied);
+  EXPECT_EQ(c.station().distance_m, 2.0);
+  // Under the minimum separation, directly and for the kept station.
+  o = c.apply(command(ais::StationAction::kSetStation, 0.3), M);
+  EXPECT_FALSE(o.applied);
+  EXPECT_NE(o.detail.find("minimum separation"), std::string::npos) << o.detail;
+  EXPECT_EQ(c.station().distance_m, 2.0);
+  // Approach with nothing kept and no station given.
+  o = c.apply(command(ais::StationAction::kApproach), M);
+  EXPECT_FALSE(o.applied);
+  EXPECT_NE(o.detail.find("no station"), std::string::npos) << o.detail;
+  // ... with a station given: to it.
+  EXPECT_TRUE(c.apply(command(ais::StationAction::kApproach, 1.5, kPi / 2), M).applied);
+  EXPECT_EQ(c.station().distance_m, 1.5);
+  EXPECT_EQ(c.station().bearing_rad, kPi / 2);
+  // Switching to the running scheme: a no-op, applied; to the other: pending until a step with
+  // a leader pose; switching back before it: cancelled.
+  ais::StationSetpoint sw = command(ais::StationAction::kSwitchScheme);
+  sw.scheme = ais::Scheme::kObserverController;
+  o = c.apply(sw, M);
+  EXPECT_TRUE(o.applied);
+  EXPECT_NE(o.detail.find("no-op"), std::string::npos) << o.detail;
+  sw.scheme = ais::Scheme::kVirtualVehicle;
+  EXPECT_TRUE(c.apply(sw, M).applied);
+  EXPECT_EQ(c.pending_scheme(), sim::Scheme::kVirtualVehicle);
+  EXPECT_EQ(c.scheme(), sim::Scheme::kObserverController);
+  // Pending: a set_station naming the incoming scheme is fine.
+  other.scheme = ais::Scheme::kVirtualVehicle;
+  EXPECT_TRUE(c.apply(other, M).applied);
+  sw.scheme = ais::Scheme::kObserverController;
+  o = c.apply(sw, M);
+  EXPECT_TRUE(o.applied);
+  EXPECT_NE(o.detail.find("cancelled"), std::string::npos) << o.detail;
+  EXPECT_FALSE(c.pending_scheme());
+  // A break-away not beyond the station: refused.
+  ModeConfig close;
+  close.break_away_distance_m = 1.0;
+  StationControl near(setup, close);
+  o = near.apply(command(ais::StationAction::kBreakAway), M);
+  EXPECT_FALSE(o.applied);
+  EXPECT_NE(o.detail.find("not beyond"), std::string::npos) << o.detail;
+  EXPECT_EQ(near.broken_away(), BreakAway::kNone);
+}
+
+TEST(StationControl, SwitchWaitsForAStepWithTheLeadersPose) {
+  const sim::SimulationSetup setup = scenario("t5.1");
+  StationControl c(setup, ModeConfig{});
+  control::CoordinationMeasurements m;
+  m.leader_eta_n = Eigen::Vector3d::Zero();
+  m.follower_eta_n = Eigen::Vector3d(0.0, -1.0, 0.0);
+  m.follower_eta_dot_n = Eigen::Vector3d::Zero();
+  EXPECT_FALSE(c.leader_estimate_n()) << "no estimate before the first step";
+  c.step(m, 0.01);
+  ASSERT_TRUE(c.leader_estimate_n());
+  EXPECT_TRUE(c.leader_estimate_n()->allFinite());
+  ais::StationSetpoint sw = command(ais::StationAction::kSwitchScheme);
+  sw.scheme = ais::Scheme::kVirtualVehicle;
+  ASSERT_TRUE(c.apply(sw, ais::CoordinationMode::kCoordinating).applied);
+  m.t_s = 0.01;
+  m.leader_eta_n.reset();  // a step between reports (BetweenSamples::kHold)
+  c.step(m, 0.01);
+  EXPECT_EQ(c.scheme(), sim::Scheme::kObserverController);
+  EXPECT_TRUE(c.take_notes().empty());
+  m.t_s = 0.02;
+  m.leader_eta_n = Eigen::Vector3d::Zero();
+  c.step(m, 0.01);
+  EXPECT_EQ(c.scheme(), sim::Scheme::kVirtualVehicle);
+  EXPECT_TRUE(c.cross_fading());
+  const std::vector<std::string> notes = c.take_notes();
+  ASSERT_EQ(notes.size(), 1U);
+  EXPECT_NE(notes[0].find("scheme switched from=observer_controller to=virtual_vehicle"),
+            std::string::npos)
+      << notes[0];
+}
+
+TEST(StationControl, WhoBrokeAwayDecidesTheRejoinAndApproachIsRefusedInSafe) {
+  const sim::SimulationSetup setup = scenario("t5.1");
+  ModeConfig modes;
+  modes.break_away_distance_m = 4.0;
+  const auto C = ais::CoordinationMode::kCoordinating, S = ais::CoordinationMode::kSafe;
+  {
+    // The SAFE policy: the rejoin restores the station, and one changed meanwhile.
+    StationControl c(setup, modes);
+    ASSERT_TRUE(c.break_away_for_safe());
+    EXPECT_EQ(c.broken_away(), BreakAway::kSafePolicy);
+    EXPECT_EQ(c.station().distance_m, 4.0);
+    EXPECT_FALSE(c.break_away_for_safe()) << "already broken away";
+    const CommandOutcome kept = c.apply(command(ais::StationAction::kSetStation, 2.0), S);
+    EXPECT_TRUE(kept.applied);
+    EXPECT_NE(kept.detail.find("kept"), std::string::npos) << kept.detail;
+    EXPECT_EQ(c.station().distance_m, 4.0);
+    const CommandOutcome approach = c.apply(command(ais::StationAction::kApproach), S);
+    EXPECT_FALSE(approach.applied);
+    EXPECT_NE(approach.detail.find("SAFE"), std::string::npos) << approach.detail;
+    EXPECT_TRUE(c.rejoin().applied);
+    EXPECT_EQ(c.broken_away(), BreakAway::kNone);
+    EXPECT_EQ(c.station().distance_m, 2.0);
+  }
+  {
+    // The operator's: held through SAFE and the rejoin, until an approach.
+    StationControl c(setup, modes);
+    ASSERT_TRUE(c.apply(command(ais::StationAction::kBreakAway), C).applied);
+    EXPECT_FALSE(c.break_away_for_safe());
+    EXPECT_TRUE(c.rejoin().applied);
+    EXPECT_EQ(c.broken_away(), BreakAway::kOperator);
+    EXPECT_EQ(c.station().distance_m, 4.0);
+    ASSERT_TRUE(c.apply(command(ais::StationAction::kApproach), ais::CoordinationMode::kReentering)
+                    .applied);
+    EXPECT_EQ(c.station().distance_m, 1.0);
+  }
+  {
+    // An operator's break-away while the SAFE policy's is in force makes it the operator's.
+    StationControl c(setup, modes);
+    ASSERT_TRUE(c.break_away_for_safe());
+    EXPECT_TRUE(c.apply(command(ais::StationAction::kBreakAway), S).applied);
+    EXPECT_EQ(c.broken_away(), BreakAway::kOperator);
+    c.rejoin();
+    EXPECT_EQ(c.station().distance_m, 4.0);
+  }
+  {
+    // --start-standby: broken away from the start, the scenario's station kept.
+    StationOptions standby;
+    standby.start_standby = true;
+    StationControl c(setup, modes, standby);
+    EXPECT_EQ(c.broken_away(), BreakAway::kStandby);
+    EXPECT_EQ(c.station().distance_m, 4.0);
+    ASSERT_TRUE(c.kept_station());
+    EXPECT_EQ(c.kept_station()->distance_m, 1.0);
+    c.rejoin();
+    EXPECT_EQ(c.broken_away(), BreakAway::kStandby);
+    ASSERT_TRUE(c.apply(command(ais::StationAction::kApproach), C).applied);
+    EXPECT_EQ(c.broken_away(), BreakAway::kNone);
+    EXPECT_EQ(c.station().distance_m, 1.0);
+    // Standby needs a break-away beyond the station: t3.1's station is the leader itself (d 0,
+    // 3 d = 0).
+    EXPECT_THROW(StationControl(scenario("t3.1"), ModeConfig{}, standby), std::invalid_argument);
+  }
+}
+
+// --start-standby in the loop: the follower starts on its station, glides out to the standby
+// station and waits there; the approach brings it in.
+TEST(StationControl, StandbyWaitsAtTheBreakAwayStationUntilTheApproach) {
+  const sim::SimulationSetup setup = scenario("t5.1");
+  StationOptions standby;
+  standby.start_standby = true;
+  StationControl c(setup, ModeConfig{}, standby);
+  Loop loop(setup, c);
+  loop.run_to(100.0);
+  const double waiting = max_of(loop.records, 70.0, 100.0, &Record::error_m);
+  const double distance = loop.records.back().distance_m;
+  ASSERT_TRUE(c.apply(command(ais::StationAction::kApproach), ais::CoordinationMode::kCoordinating)
+                  .applied);
+  loop.run_to(180.0);
+  std::cout << "[ standby  ] t5.1: waits at " << distance << " m (|e| <= " << waiting
+            << " m), after the approach " << loop.records.back().distance_m << " m; max thrust "
+            << "step after the start " << max_thrust_step(loop.records, 1.0, 180.0) << " N\n";
+  EXPECT_NEAR(distance, 3.0, 0.02);
+  EXPECT_LT(waiting, 0.05);
+  EXPECT_NEAR(loop.records.back().distance_m, 1.0, 0.02);
 }
 
 }  // namespace

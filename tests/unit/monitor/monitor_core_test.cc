@@ -14,98 +14,12 @@
 #include "common/ais/position_fix.h"
 #include "common/ais/units.h"
 #include "common/ais/validate.h"
+#include "tests/unit/monitor/samples.h"
 
 namespace alongside::monitor {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr std::uint32_t kLeader = 257'000'001;
-constexpr std::uint32_t kVessel = 257'000'002;
-constexpr std::int64_t kEpochNs = 1'700'000'000'000'000'000;
-constexpr std::int64_t kSecondNs = 1'000'000'000;
-constexpr ais::GeoPoint kOrigin{63.45, 10.38};
-
-const ais::LocalNedFrame& frame() {
-  static const ais::LocalNedFrame f(kOrigin);
-  return f;
-}
-
-/// Scenario time t_s as Unix ns.
-std::int64_t at(double t_s) { return kEpochNs + std::llround(t_s * 1e9); }
-
-MonitorConfig config() {
-  MonitorConfig c;
-  c.leader_mmsi = kLeader;
-  c.vessel_mmsi = kVessel;
-  c.origin = kOrigin;
-  c.reference = {1.0, -kPi / 2, 0.0};  // t5.1: 1 m to port
-  c.epoch_unix_ns = kEpochNs;
-  c.start_unix_ns = kEpochNs;
-  c.steady_from_s = 0.0;
-  c.stale_after_s = 1.0;
-  c.period_s = 1.0;
-  return c;
-}
-
-/// A valid report of `mmsi` at NED [n, e], heading psi (frame angles), source time t_s.
-ais::PositionReport report(std::uint32_t mmsi, std::uint64_t seq, double t_s, double n, double e,
-                           double psi, double sog_mps = 0.0) {
-  ais::PositionFix fix;
-  fix.mmsi = mmsi;
-  fix.sequence_number = seq;
-  fix.source_time_ns = at(t_s);
-  fix.navigation_status = ais::NavigationStatus::kUnderWayUsingEngine;
-  fix.sog_mps = sog_mps;
-  const ais::GeoPoint p = frame().to_geodetic_2d(Eigen::Vector2d(n, e));
-  fix.position = p;
-  fix.heading_rad = ais::wrap_rad_2pi(frame().heading_at(p, psi));
-  const auto r = ais::encode(fix);
-  EXPECT_TRUE(r.ok());
-  return r.value();
-}
-
-ais::OwnShipState own(std::uint64_t seq, double t_s, double n, double e, double psi) {
-  ais::OwnShipState s;
-  s.position = report(kVessel, seq, t_s, n, e, psi);
-  return s;
-}
-
-ais::CoordinationStatus status(std::uint32_t follower_id, std::uint64_t seq, double t_s) {
-  ais::CoordinationStatus s;
-  s.vessel_mmsi = kVessel;
-  s.leader_mmsi = kLeader;
-  s.follower_id = follower_id;
-  s.sequence_number = seq;
-  s.source_time_ns = at(t_s);
-  s.mode = ais::CoordinationMode::kCoordinating;
-  s.scheme = ais::Scheme::kObserverController;
-  s.feedback = ais::Feedback::kState;
-  s.reference_distance_m = 1.0;
-  s.reference_bearing_rad = -kPi / 2;
-  return s;
-}
-
-ais::ThrustCommand command(std::uint32_t follower_id, std::uint64_t seq, double t_s) {
-  ais::ThrustCommand c;
-  c.vessel_mmsi = kVessel;
-  c.follower_id = follower_id;
-  c.sequence_number = seq;
-  c.source_time_ns = at(t_s);
-  c.valid_for_ns = 30'000'000;
-  c.force_y_n = 2.5;
-  return c;
-}
-
-bool has_alarm(const Snapshot& s, AlarmKind k) {
-  for (const Alarm& a : s.alarms) {
-    if (a.kind == k) return true;
-  }
-  return false;
-}
-
-const TopicStatus& topic(const Snapshot& s, Topic t) {
-  return s.topics[static_cast<std::size_t>(t)];
-}
+using namespace samples;  // NOLINT(build/namespaces): the test samples
 
 // ---- leader_pose_at ----------------------------------------------------------------------
 
@@ -295,11 +209,15 @@ TEST(MonitorCore, SeparationIsToTheInterpolatedLeaderAndItsMinimumCoversTheWhole
   ASSERT_EQ(s.alarms.size(), 1U);
   EXPECT_EQ(s.alarms[0].kind, AlarmKind::kSeparationLow);
   EXPECT_NE(s.alarms[0].detail.find("separation_m=0.781"), std::string::npos) << s.alarms[0].detail;
-  // Clear again at t = 0.9 (1.2 m abeam); the minimum stays.
+  EXPECT_EQ(s.alarms[0].severity, AlarmSeverity::kAlarm);
+  // Clear again at t = 0.9 (1.2 m abeam); the minimum stays. The alarm stays listed, cleared,
+  // until acknowledged.
   core.on_sample(own(2, 0.9, 0.9, -1.2, 0.0), at(1.0));
   s = core.snapshot(at(1.0));
   EXPECT_NEAR(s.formation->separation_m, 1.2, 1e-6);
-  EXPECT_TRUE(s.alarms.empty());
+  EXPECT_EQ(active_count(s), 0U);
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_FALSE(s.alarms[0].active);
   EXPECT_NEAR(*s.formation_stats.min_separation_m, std::sqrt(0.61), 1e-6);
   EXPECT_NEAR(*s.formation_stats.min_separation_at_t_s, 0.75, 1e-12);
   EXPECT_EQ(alarm_name(AlarmKind::kSeparationLow), "separation_low");
@@ -410,32 +328,46 @@ TEST(MonitorCore, SentinelsAreValidButGiveNoValue) {
 
 TEST(MonitorCore, ReportsUnexpectedMmsisOnceAndKeepsTheAlarmWhileTheyLast) {
   MonitorCore core(config());
-  const auto first = core.on_sample(report(257'000'099, 0, 0.0, 0, 0, 0), at(0.0));
-  ASSERT_EQ(first.size(), 1U);
-  EXPECT_NE(first[0].message.find("mmsi=257000099"), std::string::npos) << first[0].message;
-  EXPECT_TRUE(core.on_sample(report(257'000'099, 1, 0.1, 0, 0, 0), at(0.1)).empty());
+  // Position reports and static data from other MMSIs are AIS traffic, not unexpected.
+  EXPECT_TRUE(core.on_sample(report(257'000'099, 0, 0.0, 0, 0, 0), at(0.0)).empty());
+  ais::StaticVoyageData sv;
+  sv.mmsi = 257'000'099;
+  sv.name = "STRANGER";
+  EXPECT_TRUE(core.on_sample(sv, at(0.0)).empty());
   // The leader's MMSI on own_ship_state is unexpected there.
   ais::OwnShipState wrong = own(0, 0.2, 0, 0, 0);
   wrong.position.mmsi = kLeader;
-  EXPECT_EQ(core.on_sample(wrong, at(0.2)).size(), 1U);
+  const auto first = core.on_sample(wrong, at(0.2));
+  ASSERT_EQ(first.size(), 1U);
+  EXPECT_NE(first[0].message.find("mmsi=257000001"), std::string::npos) << first[0].message;
+  EXPECT_TRUE(core.on_sample(wrong, at(0.25)).empty());  // once per MMSI
   ais::ThrustCommand cmd = command(3, 0, 0.2);
   cmd.vessel_mmsi = 257'000'077;
   EXPECT_EQ(core.on_sample(cmd, at(0.2)).size(), 1U);
   ais::CoordinationStatus st = status(3, 0, 0.2);
   st.leader_mmsi = 257'000'088;
   EXPECT_EQ(core.on_sample(st, at(0.2)).size(), 1U);
+  ais::StationSetpoint sp;
+  sp.vessel_mmsi = 257'000'066;
+  sp.leader_mmsi = kLeader;
+  EXPECT_EQ(core.on_sample(sp, at(0.2)).size(), 1U);
   Snapshot s = core.snapshot(at(0.3));
-  EXPECT_EQ(topic(s, Topic::kPositionReport).unexpected_mmsi, 2U);
+  EXPECT_EQ(topic(s, Topic::kPositionReport).unexpected_mmsi, 0U);
+  EXPECT_EQ(topic(s, Topic::kPositionReport).traffic, 1U);
   EXPECT_EQ(topic(s, Topic::kPositionReport).accepted, 0U);
-  EXPECT_EQ(topic(s, Topic::kOwnShipState).unexpected_mmsi, 1U);
+  EXPECT_EQ(topic(s, Topic::kStaticVoyageData).traffic, 1U);
+  EXPECT_EQ(topic(s, Topic::kOwnShipState).unexpected_mmsi, 2U);
   EXPECT_EQ(topic(s, Topic::kThrustCommand).unexpected_mmsi, 1U);
   EXPECT_EQ(topic(s, Topic::kCoordinationStatus).unexpected_mmsi, 1U);
+  EXPECT_EQ(topic(s, Topic::kStationSetpoint).unexpected_mmsi, 1U);
   EXPECT_EQ(s.rejected_total, 5U);
   EXPECT_FALSE(s.follower);
-  ASSERT_TRUE(has_alarm(s, AlarmKind::kUnexpectedMmsi));
-  EXPECT_NE(s.alarms[0].detail.find("257000099"), std::string::npos);
+  const Alarm* a = active_alarm(s, AlarmKind::kUnexpectedMmsi);
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->detail, "mmsis=257000001,257000066,257000077,257000088");
+  EXPECT_EQ(a->severity, AlarmSeverity::kWarning);
   // Gone for longer than the presence window: cleared.
-  s = core.snapshot(at(0.2 + kPresenceWindowS + 0.01));
+  s = core.snapshot(at(0.25 + kPresenceWindowS + 0.01));
   EXPECT_FALSE(has_alarm(s, AlarmKind::kUnexpectedMmsi));
 }
 
