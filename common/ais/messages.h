@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace alongside::ais {
 
@@ -141,6 +142,22 @@ enum class StationAction : std::uint32_t {
   kApproach = 2,      ///< glide in to the kept station (or to d, gamma, alpha if none is kept)
   kBreakAway = 3,     ///< glide out to the break-away distance; the station is kept
 };
+
+/// "set_station", "switch_scheme", "approach", "break_away": the action's name in logs and in
+/// the console's commands (docs/console.md).
+constexpr std::string_view station_action_name(StationAction a) {
+  switch (a) {
+    case StationAction::kSetStation:
+      return "set_station";
+    case StationAction::kSwitchScheme:
+      return "switch_scheme";
+    case StationAction::kApproach:
+      return "approach";
+    case StationAction::kBreakAway:
+      return "break_away";
+  }
+  return "unknown";
+}
 
 /// Operator -> follower. Reference vehicle (thesis Sec. 2.2.5, App. B):
 ///   x_r = x_m + R(psi_m) [d cos(gamma), d sin(gamma), 0],  psi_r = psi_m + alpha.

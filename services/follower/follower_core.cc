@@ -579,19 +579,7 @@ Eigen::Vector3d leader_pose_estimate(sim::Scheme scheme, const control::Coordina
   return x_m;
 }
 
-std::string_view action_name(ais::StationAction a) {
-  switch (a) {
-    case ais::StationAction::kSetStation:
-      return "set_station";
-    case ais::StationAction::kSwitchScheme:
-      return "switch_scheme";
-    case ais::StationAction::kApproach:
-      return "approach";
-    case ais::StationAction::kBreakAway:
-      return "break_away";
-  }
-  return "unknown";
-}
+std::string_view action_name(ais::StationAction a) { return ais::station_action_name(a); }
 
 std::string_view break_away_name(BreakAway b) {
   switch (b) {

@@ -447,7 +447,7 @@ Eigen::Vector3d leader_pose_estimate(sim::Scheme scheme, const control::Coordina
                                      const Eigen::Vector3d& sync_offset_n,
                                      const control::ReferenceOffset& offset);
 
-/// "set_station", "switch_scheme", "approach", "break_away".
+/// ais::station_action_name: "set_station", "switch_scheme", "approach", "break_away".
 std::string_view action_name(ais::StationAction a);
 
 /// Why the station in force is the break-away station (CoordinationStatus.broken_away while

@@ -182,17 +182,7 @@ std::variant<ais::StationSetpoint, Refusal> to_setpoint(const OperatorCommand& c
 }
 
 std::string_view command_name(ais::StationAction action) {
-  switch (action) {
-    case ais::StationAction::kSetStation:
-      return "set_station";
-    case ais::StationAction::kSwitchScheme:
-      return "switch_scheme";
-    case ais::StationAction::kApproach:
-      return "approach";
-    case ais::StationAction::kBreakAway:
-      return "break_away";
-  }
-  return "unknown";
+  return ais::station_action_name(action);
 }
 
 std::string_view action_idl_name(ais::StationAction action) {

@@ -80,7 +80,7 @@ struct SetpointContext {
 std::variant<ais::StationSetpoint, Refusal> to_setpoint(const OperatorCommand& command,
                                                         const SetpointContext& context);
 
-/// "set_station", "switch_scheme", "approach", "break_away" (the body's command names).
+/// ais::station_action_name (the body's command names are the actions' names).
 std::string_view command_name(ais::StationAction action);
 /// "ACTION_SET_STATION", ... (the IDL's names).
 std::string_view action_idl_name(ais::StationAction action);

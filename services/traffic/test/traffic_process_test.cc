@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -111,8 +112,10 @@ TEST(TrafficProcess, EveryVesselHeardAtTheRateWithTheNotAvailableFractionAndStop
   po.profiles_file = ALONGSIDE_PROFILES_FILE;
   dds::Participant participant(po);
   Heard heard;
+  // The monitor's profile: every ship on the topic (deploy/qos: ais_traffic_writer offers a
+  // 10 s deadline, which this reader's 10 s request matches).
   PositionReader reports(
-      participant, "alongside/position_report", "position_report_reader",
+      participant, "alongside/position_report", "fleet_position_report_reader",
       PositionReader::Callback([&heard](const dds::PositionReport& msg) {
         const ais::PositionReport plain = dds::to_plain(msg);
         const ais::Result<ais::PositionFix> fix = ais::decode(plain);
@@ -135,6 +138,11 @@ TEST(TrafficProcess, EveryVesselHeardAtTheRateWithTheNotAvailableFractionAndStop
         if (!v.first) v.first = fix.value();
         v.last = fix.value();
       }));
+  std::atomic<std::uint64_t> follower_heard{0};
+  PositionReader follower_reports(
+      participant, "alongside/position_report", "position_report_reader",
+      PositionReader::Callback(
+          [&follower_heard](const dds::PositionReport&) { ++follower_heard; }));
   StaticReader voyage(participant, "alongside/static_voyage_data", "static_voyage_data_reader",
                       StaticReader::Callback([&heard](const dds::StaticVoyageData& msg) {
                         const ais::StaticVoyageData plain = dds::to_plain(msg);
@@ -173,6 +181,12 @@ TEST(TrafficProcess, EveryVesselHeardAtTheRateWithTheNotAvailableFractionAndStop
                             "30"},
                            scratch("run"));
   ASSERT_TRUE(reports.wait_for_match(20s)) << traffic.stderr_text();
+  // The follower's profile (a 200 ms deadline requested) never matches the traffic: Fast DDS
+  // reports the writer as QoS-incompatible, and no traffic sample reaches a follower.
+  ASSERT_TRUE(follower_reports.wait_for(
+      [](const dds::LinkStats& st) { return st.incompatible_qos.load() >= 1; }, 20s))
+      << traffic.stderr_text();
+  EXPECT_EQ(follower_reports.stats().matched.load(), 0);
 
   // Every vessel is heard within a few periods (1 scenario s = 0.1 wall s per period).
   ASSERT_TRUE(wait_until([&] { return heard.distinct() == kVessels; }, 20s))
@@ -196,6 +210,7 @@ TEST(TrafficProcess, EveryVesselHeardAtTheRateWithTheNotAvailableFractionAndStop
             << " wall s: " << per_vessel_scenario_hz << " Hz per vessel on the scenario clock\n";
   EXPECT_NEAR(per_vessel_scenario_hz, kRateHz, 0.15 * kRateHz);
 
+  EXPECT_EQ(follower_heard.load(), 0U) << "a reader on the follower's profile heard traffic";
   traffic.signal(SIGTERM);
   const std::optional<int> code = traffic.wait(10s);
   ASSERT_TRUE(code.has_value()) << "no exit within 10 s of SIGTERM";
