@@ -15,6 +15,11 @@ packages=(
   libcpp-httplib-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # gpsd's AIS decoder gpsdecode (Debian 12 ships it in gpsd-clients, not gpsd-tools), for the
+  # NMEA codec's agreement test (tests/unit/nmea) and the gateway's process tests
+  gpsd-clients
+  # the NMEA decoder's fuzz target (tests/fuzz/run_fuzz.sh): clang with libFuzzer's runtime
+  clang libclang-rt-14-dev
   # figures
   gnuplot-nox
   # the network-level fault harness (tests/fault: network namespaces, veth, nftables)

@@ -29,6 +29,8 @@ add_subdirectory(scenario)
 add_subdirectory(integration)
 add_subdirectory(fault)
 add_subdirectory(browser)
+# alongside-ais's tests (issue 7), kept with the service in services/ais/test.
+add_subdirectory(${PROJECT_SOURCE_DIR}/services/ais/test ${CMAKE_CURRENT_BINARY_DIR}/ais_gateway)
 if(ALONGSIDE_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

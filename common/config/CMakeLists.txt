@@ -42,7 +42,13 @@ set(_scenarios
     scenarios/t4_4.pbtxt
     scenarios/t4_4m.pbtxt
     scenarios/t5_1.pbtxt
-    scenarios/t5_2.pbtxt)
+    scenarios/t5_2.pbtxt
+    scenarios/ais_oc.pbtxt
+    scenarios/ais_oc_10hz.pbtxt
+    scenarios/ais_oc_8kn.pbtxt
+    scenarios/ais_vv.pbtxt
+    scenarios/ais_vv_10hz.pbtxt
+    scenarios/ais_vv_8kn.pbtxt)
 list(TRANSFORM _scenarios PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 set(_embedded_cc "${_gen_dir}/common/config/builtin_scenarios_data.cc")
 add_custom_command(

@@ -9,6 +9,7 @@ add_library(alongside_control
   trapezoid_line.cc
   virtual_vehicle.cc
   dead_reckoning.cc
+  report_blend.cc
 )
 add_library(alongside::control ALIAS alongside_control)
 target_include_directories(alongside_control PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

@@ -43,6 +43,54 @@ VesselParameters cybership_iii() {
   return p;
 }
 
+VesselParameters froude_scaled(VesselParameters p, double lambda, double density_ratio) {
+  if (!std::isfinite(lambda) || !(lambda >= 1.0)) {
+    throw std::invalid_argument("froude_scaled: lambda must be finite and >= 1, got " +
+                                std::to_string(lambda));
+  }
+  if (!std::isfinite(density_ratio) || !(density_ratio > 0.0)) {
+    throw std::invalid_argument("froude_scaled: density_ratio must be finite and > 0, got " +
+                                std::to_string(density_ratio));
+  }
+  if (lambda == 1.0 && density_ratio == 1.0) return p;
+  const double rho = density_ratio;
+  const auto f = [rho, lambda](double exponent) { return rho * std::pow(lambda, exponent); };
+  // Exponents of lambda per entry of a 3x3 matrix acting on nu = [u, v, r] and giving
+  // [X, Y, N]: rows force (3) or moment (4), columns velocity (+0.5, i.e. divide by it: -0.5)
+  // or yaw rate (divide by lambda^-0.5: +0.5). Mass: per acceleration [m/s^2 ~ lambda^0,
+  // rad/s^2 ~ lambda^-1].
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const double row = i < 2 ? 3.0 : 4.0;
+      p.mass_b(i, j) *= f(row + (j < 2 ? 0.0 : 1.0));
+      p.linear_damping_b(i, j) *= f(row + (j < 2 ? -0.5 : 0.5));
+    }
+  }
+  NonlinearDamping& n = p.nonlinear;
+  // D_N entry (i, j) is a sum of coefficient * |u|, u^2, |v| or |r|: the coefficient scales
+  // as the entry over its speed factor (|u|, |v|: lambda^0.5; u^2: lambda; |r|: lambda^-0.5).
+  n.x_u *= f(2.5 - 0.5);
+  n.x_uu *= f(2.5 - 1.0);
+  n.y_v *= f(2.5 - 0.5);
+  n.y_r *= f(2.5 + 0.5);
+  n.y_v_r *= f(3.5 - 0.5);
+  n.y_r_r *= f(3.5 + 0.5);
+  n.n_v *= f(3.5 - 0.5);
+  n.n_r *= f(3.5 + 0.5);
+  n.n_v_r *= f(4.5 - 0.5);
+  n.n_r_r *= f(4.5 + 0.5);
+  p.thrust_limits.surge_n *= f(3.0);
+  p.thrust_limits.sway_n *= f(3.0);
+  p.thrust_limits.yaw_nm *= f(4.0);
+  p.length_m *= lambda;
+  p.beam_m *= lambda;
+  std::string tag = std::to_string(lambda);
+  tag.erase(tag.find_last_not_of('0') + 1);
+  if (!tag.empty() && tag.back() == '.') tag.pop_back();
+  p.name += "@1:" + tag;
+  return p;
+}
+
 VesselParameters with_model_errors(VesselParameters p, double parameter_scale,
                                    bool linear_damping_only) {
   if (!(parameter_scale > 0.0) || !std::isfinite(parameter_scale)) {

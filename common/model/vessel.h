@@ -58,6 +58,43 @@ VesselParameters cybership_ii();
 /// Cybership III, 1:30 main-ship model (App. E.3.2): 2.27 m, ~75 kg, linear damping only.
 VesselParameters cybership_iii();
 
+/// Froude's law of similitude (model-basin practice): a model of length scale 1 : lambda
+/// scaled to full scale at the same Froude number Fn = U / sqrt(g L) (same g), with the
+/// water's density multiplied by rho = density_ratio (1 for the same water; 1025 / 1000 for a
+/// fresh-water basin model as a sea-going ship). Base scales: length lambda, time sqrt(lambda),
+/// mass rho lambda^3. Every quantity then scales by its dimensions:
+///
+///   quantity                                   dimension      factor
+///   length_m, beam_m, positions N, E           m              lambda
+///   time, 1 / frequency                        s              lambda^0.5
+///   u, v (velocity)                            m/s            lambda^0.5
+///   r (yaw rate)                               rad/s          lambda^-0.5
+///   m11, m22 (mass)                            kg             rho lambda^3
+///   m23 = m32                                  kg m           rho lambda^4
+///   m33 (inertia)                              kg m^2         rho lambda^5
+///   D_L d11, d22 (force / velocity)            kg/s           rho lambda^2.5
+///   D_L d23 (force / yaw rate), d32 (moment / velocity)  kg m/s  rho lambda^3.5
+///   D_L d33 (moment / yaw rate)                kg m^2/s       rho lambda^4.5
+///   x_u, y_v (d11, d22 per |u|, |v|)           kg/m           rho lambda^2
+///   x_uu (d11 per u^2)                         kg s/m^2       rho lambda^1.5
+///   y_r (d22 per |r|), y_v_r, n_v (d23, d32 per |v|)  kg, kg   rho lambda^3
+///   y_r_r, n_r (d23, d32 per |r|), n_v_r (d33 per |v|)  kg m   rho lambda^4
+///   n_r_r (d33 per |r|)                        kg m^2         rho lambda^5
+///   thrust limits surge_n, sway_n (force)      N              rho lambda^3
+///   thrust limit yaw_nm (moment)               N m            rho lambda^4
+///
+/// Similarity (asserted by FroudeScaling.FullScaleRunIsTheModelRunScaled): under the forces
+/// tau_fs(t_fs) = rho lambda^3 [X, Y] / rho lambda^4 N of tau(t_fs / sqrt(lambda)) the scaled
+/// ship's state is eta_fs(t_fs) = [lambda N, lambda E, psi](t_fs / sqrt(lambda)),
+/// nu_fs = [sqrt(lambda) u, sqrt(lambda) v, r / sqrt(lambda)]. lambda 1 and rho 1 return p
+/// unchanged. The name gets "@1:<lambda>" appended.
+/// @throws std::invalid_argument naming the argument unless lambda >= 1 and density_ratio > 0,
+///         both finite.
+VesselParameters froude_scaled(VesselParameters p, double lambda, double density_ratio = 1.0);
+
+/// Sea water over the fresh water of a model basin, 1025 / 1000 (kg/m^3 over kg/m^3).
+inline constexpr double kSeaOverFreshWaterDensity = 1025.0 / 1000.0;
+
 /// Control-model errors (Sec. 5.3, (E.1)-(E.3)): every parameter of M, D_L and D_N scaled by
 /// `parameter_scale`; `linear_damping_only` drops D_N.
 VesselParameters with_model_errors(VesselParameters p, double parameter_scale,

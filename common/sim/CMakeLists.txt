@@ -1,5 +1,6 @@
 # alongside::sim: the closed-loop simulator (simulation.h is Eigen only), its outputs (CSV,
-# summary JSON) and the mapping from the scenario config to a run.
+# summary JSON) and the mapping from the scenario config to a run. The link model's AIS mode
+# goes through the AIS codec (alongside::ais, alongside::nmea).
 add_library(alongside_sim
   simulation.cc
   output.cc
@@ -10,6 +11,6 @@ add_library(alongside_sim
 add_library(alongside::sim ALIAS alongside_sim)
 target_include_directories(alongside_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(alongside_sim
-  PUBLIC alongside::control alongside::model alongside::config
-  PRIVATE nlohmann_json::nlohmann_json)
+  PUBLIC alongside::control alongside::model alongside::config alongside::ais
+  PRIVATE alongside::nmea nlohmann_json::nlohmann_json)
 alongside_target_options(alongside_sim)

@@ -27,6 +27,45 @@ model::VesselParameters vessel(config::VesselModel m, const char* field) {
   }
 }
 
+// The model, Froude-scaled by `froude_scale` and `froude_density_ratio` of the ship's message
+// (`ship` names it in errors: "leader" or "follower").
+template <typename Ship>
+model::VesselParameters scaled_vessel(const Ship& ship, const std::string& name) {
+  model::VesselParameters p = vessel(ship.model(), (name + ".model").c_str());
+  if (ship.froude_scale() == 1.0 && ship.froude_density_ratio() != 1.0) {
+    const std::string f = name + ".froude_density_ratio";
+    throw config::ConfigError(f + ": only with froude_scale > 1 (the model is used as identified)",
+                              "", 0, f);
+  }
+  return model::froude_scaled(p, ship.froude_scale(), ship.froude_density_ratio());
+}
+
+// Coordination gains of a 1:lambda model Froude-scaled to full scale (scenario.proto,
+// Coordination.gains_froude_scale): entry (i, j) by lambda^(offset - l_i - l_j) or
+// lambda^(offset + l_i - l_j), l = [1, 1, 0] (N, E in m; psi in rad).
+Eigen::Matrix3d froude_gain(const Eigen::Matrix3d& g, double lambda, double rho, double offset,
+                            bool force_per_error) {
+  const double l[3] = {1.0, 1.0, 0.0};
+  Eigen::Matrix3d out = g;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      out(i, j) *= force_per_error ? rho * std::pow(lambda, offset - l[i] - l[j])
+                                   : std::pow(lambda, offset + l[i] - l[j]);
+    }
+  }
+  return out;
+}
+
+void scale_gains(CoordinationGains& g, double lambda, double rho) {
+  if (lambda == 1.0) return;
+  g.kp = froude_gain(g.kp, lambda, rho, 4.0, true);
+  g.kd = froude_gain(g.kd, lambda, rho, 4.5, true);
+  for (Eigen::Matrix3d* rate : {&g.l1, &g.lambda, &g.a, &g.b}) {
+    *rate = froude_gain(*rate, lambda, rho, -0.5, false);
+  }
+  g.l2 = froude_gain(g.l2, lambda, rho, -1.0, false);
+}
+
 std::optional<model::ThrustLimits> limits(const config::ThrustLimits& l) {
   if (!l.enabled()) return std::nullopt;
   return model::ThrustLimits{l.surge_n(), l.sway_n(), l.yaw_nm()};
@@ -99,7 +138,7 @@ ManipulatorSetup manipulator(const config::Manipulator& m) {
   return ms;
 }
 
-LinkModel link(const config::Link& l) {
+LinkModel link(const config::Link& l, double dt_c) {
   LinkModel out;
   out.report_period_s = l.report_period_s();
   out.own_state_period_s = l.own_state_period_s();
@@ -114,6 +153,51 @@ LinkModel link(const config::Link& l) {
     out.blackouts.push_back({b.start_s(), b.duration_s()});
   out.between_samples =
       l.between_samples() == config::HOLD ? BetweenSamples::kHold : BetweenSamples::kExtrapolate;
+  out.report_blend_s = l.report_blend_s();
+  if (out.report_blend_s > 0.0 && out.between_samples != BetweenSamples::kExtrapolate) {
+    const char* f = "link.report_blend_s";
+    throw config::ConfigError(std::string(f) + ": only with between_samples EXTRAPOLATE", "", 0, f);
+  }
+  if (l.has_ais()) {
+    const config::AisReporting& a = l.ais();
+    AisReportingModel m;
+    m.class_a_intervals = a.class_a_intervals();
+    m.quantize = a.quantize();
+    m.changing_course_rate_radps = a.changing_course_rate_rad_s();
+    m.fix_on_utc_second = a.fix_on_utc_second();
+    switch (a.time_stamp()) {
+      case config::ARRIVAL:
+        m.time_stamp = AisReportingModel::TimeStamp::kArrival;
+        break;
+      case config::UTC_SECOND:
+        m.time_stamp = AisReportingModel::TimeStamp::kUtcSecond;
+        break;
+      case config::SOURCE_TIME:
+        m.time_stamp = AisReportingModel::TimeStamp::kSource;
+        break;
+      default: {
+        const char* f = "link.ais.time_stamp";
+        throw config::ConfigError(std::string(f) + ": ARRIVAL, UTC_SECOND or SOURCE_TIME", "", 0,
+                                  f);
+      }
+    }
+    m.report_period_s = a.report_period_s();
+    m.origin = {a.origin_latitude_deg(), a.origin_longitude_deg()};
+    if (a.class_a_intervals() && a.report_period_s() > 0.0) {
+      const char* f = "link.ais.report_period_s";
+      throw config::ConfigError(std::string(f) + ": only with class_a_intervals false", "", 0, f);
+    }
+    if (!a.class_a_intervals() && a.report_period_s() > 0.0) {
+      const double n = std::round(a.report_period_s() / dt_c);
+      if (n < 1 || std::abs(a.report_period_s() / dt_c - n) > 1e-6 * (a.report_period_s() / dt_c)) {
+        const char* f = "link.ais.report_period_s";
+        throw config::ConfigError(std::string(f) + ": " + std::to_string(a.report_period_s()) +
+                                      " s is not a multiple of the control period",
+                                  "", 0, f);
+      }
+    }
+    out.ais = m;
+  }
   return out;
 }
 
@@ -147,7 +231,7 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.seed = sc.seed();
 
   const config::Leader& leader = sc.leader();
-  s.leader_params = vessel(leader.model(), "leader.model");
+  s.leader_params = scaled_vessel(leader, "leader");
   s.leader_initial.eta_n = pose(leader.initial_pose());
   s.leader_initial.nu_b = body_velocity(leader.initial_velocity());
   s.leader_plan = plan(leader, s.leader_initial.eta_n, s.leader_initial.nu_b.head<2>().norm());
@@ -156,10 +240,18 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.leader_thrust_limits = limits(leader.autopilot().thrust_limits());
 
   const config::Follower& follower = sc.follower();
-  s.follower_params = vessel(follower.model(), "follower.model");
+  s.follower_params = scaled_vessel(follower, "follower");
   s.follower_initial.eta_n = pose(follower.initial_pose());
   s.follower_initial.nu_b = body_velocity(follower.initial_velocity());
   s.follower_thrust_limits = limits(follower.thrust_limits());
+  if (follower.model_thrust_limits()) {
+    if (follower.thrust_limits().enabled()) {
+      const char* f = "follower.model_thrust_limits";
+      throw config::ConfigError(std::string(f) + ": give either it or thrust_limits, not both", "",
+                                0, f);
+    }
+    s.follower_thrust_limits = s.follower_params.thrust_limits;
+  }
 
   s.reference = {sc.reference().distance_m(), sc.reference().bearing_rad(),
                  sc.reference().heading_offset_rad()};
@@ -176,6 +268,7 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   if (g.has_lambda()) s.gains.lambda = config::gain_matrix(g.lambda());
   if (g.has_a()) s.gains.a = config::gain_matrix(g.a());
   if (g.has_b()) s.gains.b = config::gain_matrix(g.b());
+  scale_gains(s.gains, c.gains_froude_scale(), follower.froude_density_ratio());
   s.acceleration_feedforward = c.acceleration_feedforward();
   if (c.dynamic_sync().enabled()) {
     const config::DynamicSync& d = c.dynamic_sync();
@@ -213,7 +306,7 @@ SimulationSetup setup_from_config(const config::Scenario& sc) {
   s.environment.measurement_sigma_n = vec(env.measurement().noise_sigma_n());
   s.environment.velocity_measurement_sigma_n = vec(env.measurement().velocity_noise_sigma_n());
   s.environment.measurement_clip_sigmas = env.measurement().noise_clip_sigmas();
-  if (sc.has_link()) s.link = link(sc.link());
+  if (sc.has_link()) s.link = link(sc.link(), 1.0 / sc.control_rate_hz());
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/control/dead_reckoning.h"
+#include "common/control/report_blend.h"
 #include "common/control/trapezoid_line.h"
 #include "common/model/angles.h"
 #include "common/model/two_link_arm.h"
@@ -111,10 +112,11 @@ class FollowerLink {
  public:
   FollowerLink(const LinkModel& link, const Timing& tm, std::uint64_t seed)
       : link_(link),
-        report_every_(steps_per(link.report_period_s, tm.dt_c)),
+        reporter_(link, tm.dt_c),
         own_every_(steps_per(link.own_state_period_s, tm.dt_c)),
         period_ns_(std::llround(tm.dt_c * 1e9)),
-        channel_(link, static_cast<double>(report_every_) * tm.dt_c, seed) {}
+        channel_(link, reporter_.nominal_period_s(), seed),
+        blend_(link.report_blend_s) {}
 
   /// Step k: takes the reports and fixes due, delivers what arrived, and fills m (t_s set)
   /// from the newest. @return false while no leader report has arrived (no step then).
@@ -125,9 +127,15 @@ class FollowerLink {
                Eigen::Vector3d follower_eta_dot_n, bool state_feedback,
                control::CoordinationMeasurements& m) {
     const std::int64_t now_ns = static_cast<std::int64_t>(k) * period_ns_;
-    if (k % report_every_ == 0) {
-      channel_.send(leader_report(now_ns, leader_eta_n, leader_eta_dot_n.head<2>(),
-                                  leader_yaw_rate_radps, link_));
+    if (const auto report = reporter_.at_step(k, now_ns, leader_eta_n, leader_eta_dot_n.head<2>(),
+                                              leader_yaw_rate_radps)) {
+      channel_.send(*report);
+    }
+    // The pose the newest report gives now, before a newer one replaces it (the blend's start).
+    std::optional<Eigen::Vector3d> superseded;
+    if (blend_.blend_s() > 0.0 && channel_.newest()) {
+      superseded =
+          control::extrapolated_leader_pose(*channel_.newest(), channel_.previous(), now_ns);
     }
     const bool fresh = channel_.deliver(now_ns);
     if (k % own_every_ == 0) {
@@ -139,6 +147,9 @@ class FollowerLink {
       own_ = fix;
     }
     if (!channel_.newest()) return false;
+    const double age_s = static_cast<double>(now_ns - channel_.newest()->source_time_ns) * 1e-9;
+    max_age_s_ = std::max(max_age_s_, age_s);
+    if (age_s > control::kDeadReckonHorizonS + 1e-9) stale_steps_ += 1;
     m.leader_eta_n.reset();
     if (fresh) m.leader_eta_n = channel_.newest()->eta_n;
     m.follower_eta_n = own_->eta_n;
@@ -147,20 +158,31 @@ class FollowerLink {
       m.follower_eta_n = control::own_pose_at(*own_, previous_own_, now_ns);
       if (const auto p =
               control::extrapolated_leader_pose(*channel_.newest(), channel_.previous(), now_ns)) {
-        m.leader_eta_n = *p;
+        if (fresh && !superseded) blend_.reset();
+        m.leader_eta_n =
+            blend_.step(static_cast<double>(now_ns) * 1e-9, *p, fresh ? superseded : std::nullopt);
       }
     }
     return true;
   }
 
-  const LinkCounts& counts() const { return channel_.counts(); }
+  LinkCounts counts() const {
+    LinkCounts c = channel_.counts();
+    c.max_report_age_s = max_age_s_;
+    c.stale_s = static_cast<double>(stale_steps_) * static_cast<double>(period_ns_) * 1e-9;
+    return c;
+  }
 
  private:
   const LinkModel& link_;
-  long report_every_, own_every_;
+  LeaderReporter reporter_;  // when the leader reports, and what (AIS or not)
+  long own_every_;
   std::int64_t period_ns_;
   ReportChannel channel_;
+  control::ReportBlend blend_;  // a newer report brought in smoothly (link.report_blend_s)
   std::optional<control::PoseSample> own_, previous_own_;
+  double max_age_s_ = 0.0;
+  long stale_steps_ = 0;
 };
 
 // Run statistics, fed one control-step Sample at a time (the --summary-json figures).

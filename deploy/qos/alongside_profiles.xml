@@ -24,6 +24,11 @@
     ais_traffic_writer     PositionReport of AIS traffic (issue 6): as position_report_writer
                            but deadline 10 s, which the follower's reader (200 ms) does not match
     fleet_position_report_reader  PositionReport of every ship, for the monitor: deadline 10 s
+    ais_leader_position_report_reader  PositionReport of a leader known only through AIS
+                           (issue 7: alongside-ais publishes on ais_traffic_writer), for the
+                           follower's AIS leader link (its leader-link option): as
+                           position_report_reader but deadline 12 s (matches the 10 s traffic
+                           writer and the 200 ms fleet writer) and lifespan 10 s
   PositionReport and StaticVoyageData profiles keep one instance per MMSI, up to 20000 ships
   (resourceLimitsQos; Fast DDS's default is 10).
 
@@ -189,6 +194,39 @@
           <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
         </liveliness>
         <lifespan><duration><sec>1</sec><nanosec>0</nanosec></duration></lifespan>
+      </qos>
+    </data_reader>
+
+    <!-- PositionReport of a leader known only through AIS (alongside-ais, issue 7), for the
+         follower's AIS leader link (leader-link option 'ais'). AIS class A reports every 2-10 s
+         under way (10 s at 0-14 kn), so the requested deadline is 12 s: one 10 s interval plus
+         jitter. It matches
+         the gateway's ais_traffic_writer (offered 10 s) as well as the fleet's
+         position_report_writer (200 ms); a follower on it hears every ship on the topic and
+         keeps its leader by MMSI (the others are counted, dropped). Lifespan 10 s (wall, from
+         the writer's DDS write time, not source_time_ns): a sample is dropped by DDS only when
+         the next AIS report should have come; the follower's own age checks (its coast and safe
+         ages, which the AIS leader link sets for AIS rates) do the rest. -->
+    <data_reader profile_name="ais_leader_position_report_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per MMSI, as position_report_reader -->
+          <max_samples>20000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>12</sec><nanosec>0</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+        <lifespan><duration><sec>10</sec><nanosec>0</nanosec></duration></lifespan>
       </qos>
     </data_reader>
 

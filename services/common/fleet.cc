@@ -81,6 +81,18 @@ void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& defaul
       ->check(CLI::ExistingFile);
 }
 
+void read_fleet_environment(CLI::App& app) {
+  app.get_option("--domain")->envname("ALONGSIDE_DOMAIN");
+  app.get_option("--profiles")->envname("ALONGSIDE_PROFILES");
+  app.get_option("--time-scale")->envname("ALONGSIDE_TIME_SCALE");
+  app.get_option("--duration-s")
+      ->envname("ALONGSIDE_DURATION_S")
+      ->description(
+          "Scenario seconds to run, then exit 0 (default: 0, until SIGINT/SIGTERM; "
+          "$ALONGSIDE_DURATION_S under alongside-fleet)");
+  app.get_option("--epoch-unix-ns")->envname("ALONGSIDE_EPOCH_UNIX_NS");
+}
+
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : ",") + s;

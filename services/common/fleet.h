@@ -59,6 +59,12 @@ struct FleetOptions {
 /// @param default_profiles_file shown as the fallback of --profiles.
 void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& default_profiles_file);
 
+/// For processes alongside-fleet starts as kind OTHER (traffic, the AIS gateway), which get the
+/// shared clock and domain in the environment: --domain, --profiles, --time-scale, --duration-s
+/// and --epoch-unix-ns also read $ALONGSIDE_DOMAIN, $ALONGSIDE_PROFILES, $ALONGSIDE_TIME_SCALE,
+/// $ALONGSIDE_DURATION_S and $ALONGSIDE_EPOCH_UNIX_NS. Call after add_fleet_options().
+void read_fleet_environment(CLI::App& app);
+
 /// A CLI11 check: a finite number in (0, max].
 CLI::Validator positive_up_to(double max, const std::string& name);
 

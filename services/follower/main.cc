@@ -3,6 +3,7 @@
 // leader's AIS reports and its own ship's sensors, over Fast DDS:
 //
 //   in   alongside/position_report     PositionReport of the leader, position_report_reader
+//                                      (--leader-link ais: ais_leader_position_report_reader)
 //   in   alongside/own_ship_state      OwnShipState of the own vessel, own_ship_state_reader
 //   in   alongside/station_setpoint    StationSetpoint for the own vessel, station_setpoint_reader
 //   out  alongside/thrust_command      ThrustCommand at the control rate, thrust_command_writer
@@ -13,7 +14,16 @@
 //                      [--time-scale X] [--epoch-unix-ns NS] [--rate-hz HZ] [--leader-mmsi N]
 //                      [--vessel-mmsi N] [--origin-lat-deg D] [--origin-lon-deg D]
 //                      [--status-rate-hz HZ] [--duration-s S] [--start-standby]
-//                      [--switch-ramp-s S] [--switch-config SCENARIO] [--log-level L]
+//                      [--switch-ramp-s S] [--switch-config SCENARIO] [--leader-link L]
+//                      [--log-level L]
+//
+// --leader-link ais (issue 7): the leader is known only through AIS, e.g. a real ship's feed
+// through alongside-ais, reporting every 2-10 s. The report reader requests a 12 s deadline
+// (profile ais_leader_position_report_reader, which matches the gateway's 10 s writer) instead
+// of 200 ms, and the defaults of --coast-after-s, --safe-after-s and --position-tolerance-m
+// become kAisCoastAfterS (15 s: a 10 s AIS interval, plus up to 1 s from the GNSS fix to the
+// transmission and the link's latency, with margin; docs/ais_rate.md), kAisSafeAfterS (40 s)
+// and kAisPositionToleranceM (10 m: AIS's "low" position accuracy), unless given.
 //
 // A thin shell (style.md): every sample goes through follower::SampleGate
 // (services/follower/follower_core.h: validate, decode to SI / NED in the LocalNedFrame, MMSI,
@@ -136,6 +146,15 @@ using service::kOk;
 using service::positive_up_to;
 
 constexpr int kSchemeFailed = 2;
+
+/// --leader-link ais defaults (header comment): report age before COASTING and before SAFE,
+/// scenario s, and the reports' position error, m.
+constexpr double kAisCoastAfterS = 15.0;
+constexpr double kAisSafeAfterS = 40.0;
+constexpr double kAisPositionToleranceM = 10.0;
+
+/// Where the leader's reports come from: the fleet's 10 Hz leader, or AIS.
+enum class LeaderLink { kFleet, kAis };
 
 /// Wall time a step due at a report's instant polls for it before it sleeps on the rest of
 /// --report-grace-ms.
@@ -273,6 +292,17 @@ int run_follower(int argc, char** argv) {
   app.add_option("--vessel-mmsi", vessel_mmsi, "The own (supply) vessel's MMSI, 9 digits")
       ->check(CLI::Range(100'000'000U, 999'999'999U))
       ->capture_default_str();
+  LeaderLink leader_link = LeaderLink::kFleet;
+  app.add_option("--leader-link", leader_link,
+                 "fleet (the leader's 10 Hz reports: profile position_report_reader, 200 ms "
+                 "deadline) or ais (AIS-rate reports, e.g. through alongside-ais: profile "
+                 "ais_leader_position_report_reader, 12 s deadline; defaults --coast-after-s 15, "
+                 "--safe-after-s 40, --position-tolerance-m 10 unless given)")
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, LeaderLink>{{"fleet", LeaderLink::kFleet},
+                                                                    {"ais", LeaderLink::kAis}},
+                                  CLI::ignore_case))
+      ->default_str("fleet");
   app.add_option("--status-rate-hz", status_rate_hz, "CoordinationStatus rate, per scenario second")
       ->check(positive_up_to(1000.0, "RATE"))
       ->capture_default_str();
@@ -378,6 +408,15 @@ int run_follower(int argc, char** argv) {
   }
 
   service::start_logging("alongside-follower", fleet.log_level);
+  const char* report_profile = "position_report_reader";
+  if (leader_link == LeaderLink::kAis) {
+    report_profile = "ais_leader_position_report_reader";
+    if (app.count("--coast-after-s") == 0) modes.coast_after_s = kAisCoastAfterS;
+    if (app.count("--safe-after-s") == 0) modes.safe_after_s = kAisSafeAfterS;
+    if (app.count("--position-tolerance-m") == 0) {
+      limits.position_tolerance_m = kAisPositionToleranceM;
+    }
+  }
 
   // ---- config ------------------------------------------------------------------------------
   const std::optional<sim::SimulationSetup> loaded =
@@ -429,7 +468,8 @@ int run_follower(int argc, char** argv) {
       "epoch_unix_ns={} rate_hz={} period_ns={} status_rate_hz={} duration_s={} scheme={} "
       "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
       "origin_lon_deg={} command_valid_ns={} report_grace_wall_ns={} between_samples={} "
-      "start_standby={} switch_ramp_s={} switch_config={} log_level={}",
+      "start_standby={} switch_ramp_s={} switch_config={} leader_link={} report_profile={} "
+      "coast_after_s={} safe_after_s={} position_tolerance_m={} log_level={}",
       scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
       fleet.time_scale, fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz,
       period_ns, status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
@@ -437,7 +477,8 @@ int run_follower(int argc, char** argv) {
       fleet.origin_lat_deg, fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
       follower::between_samples_name(between), station_options.start_standby,
       station_options.switch_ramp_s, switch_config.empty() ? "none" : switch_config,
-      fleet.log_level);
+      leader_link == LeaderLink::kAis ? "ais" : "fleet", report_profile, modes.coast_after_s,
+      modes.safe_after_s, limits.position_tolerance_m, fleet.log_level);
   if (station_options.start_standby) {
     spdlog::info("standby station={} kept_distance_m={} (approach on an operator's APPROACH)",
                  station->station().distance_m, station->kept_station()->distance_m);
@@ -464,7 +505,7 @@ int run_follower(int argc, char** argv) {
       participant.emplace(participant_options);
       command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
       status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
-      position_in.emplace(*participant, kPositionTopic, "position_report_reader",
+      position_in.emplace(*participant, kPositionTopic, report_profile,
                           PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
                             const ais::PositionReport plain = dds::to_plain(msg);
                             std::lock_guard<std::mutex> lock(inbox.mutex);

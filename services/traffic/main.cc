@@ -156,16 +156,7 @@ int run_traffic(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
-  // Under alongside-fleet (kind OTHER) the shared clock and domain come in the environment.
-  app.get_option("--domain")->envname("ALONGSIDE_DOMAIN");
-  app.get_option("--profiles")->envname("ALONGSIDE_PROFILES");
-  app.get_option("--time-scale")->envname("ALONGSIDE_TIME_SCALE");
-  app.get_option("--duration-s")
-      ->envname("ALONGSIDE_DURATION_S")
-      ->description(
-          "Scenario seconds to run, then exit 0 (default: 0, until SIGINT/SIGTERM; "
-          "$ALONGSIDE_DURATION_S under alongside-fleet)");
-  app.get_option("--epoch-unix-ns")->envname("ALONGSIDE_EPOCH_UNIX_NS");
+  service::read_fleet_environment(app);  // under alongside-fleet (kind OTHER)
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

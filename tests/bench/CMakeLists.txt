@@ -18,6 +18,13 @@ add_test(NAME monitor_core_bench_smoke COMMAND alongside_monitor_bench --benchma
          --benchmark_filter=-BM_CpaBruteForce/10000)
 set_tests_properties(monitor_core_bench_smoke PROPERTIES LABELS bench)
 
+# The AIVDM codec (issue 7: decode >= 200,000 sentences/s on one core; docs/nmea.md).
+add_executable(alongside_nmea_bench nmea_bench.cc)
+target_link_libraries(alongside_nmea_bench PRIVATE alongside::nmea benchmark::benchmark)
+alongside_target_options(alongside_nmea_bench)
+add_test(NAME nmea_bench_smoke COMMAND alongside_nmea_bench --benchmark_min_time=0.01)
+set_tests_properties(nmea_bench_smoke PROPERTIES LABELS bench)
+
 # The latency benchmark (issue 4, docs/latency.md): pipeline vs bare Fast DDS ping-pong.
 add_subdirectory(latency)
 

@@ -18,3 +18,10 @@ alongside_add_gtest(link_twin_test
   SOURCES link_twin_test.cc
   LIBS alongside::leader_core alongside::vessel_core alongside::follower_core alongside::config
   LABELS scenario)
+
+# AIS-rate coordination at full scale (issue 7, item 3; docs/ais_rate.md): the Froude-scaled
+# UNREP scenarios ais.* behind AIS class A reporting against the 10 Hz exact link.
+alongside_add_gtest(ais_rate_test
+  SOURCES ais_rate_test.cc
+  LIBS alongside::sim alongside::config
+  LABELS scenario)

@@ -97,9 +97,14 @@ Scenario ParseUnvalidated(const std::string& text) {
 
 TEST(BuiltinScenarioTest, IdsAreTheThesisTables) {
   EXPECT_EQ(builtin_scenario_ids(),
-            (std::vector<std::string>{"t3.1", "t3.2", "t3.3", "t4.1", "t4.2", "t4.4", "t4.4m",
-                                      "t5.1", "t5.2"}));
+            (std::vector<std::string>{"ais.oc", "ais.oc.10hz", "ais.oc.8kn", "ais.vv",
+                                      "ais.vv.10hz", "ais.vv.8kn", "t3.1", "t3.2", "t3.3", "t4.1",
+                                      "t4.2", "t4.4", "t4.4m", "t5.1", "t5.2"}));
 }
+
+bool IsAisRateScenario(const std::string& id) { return id.rfind("ais.", 0) == 0; }
+
+constexpr double kPiForAis = 3.14159265358979323846;
 
 class EveryBuiltinTest : public testing::TestWithParam<std::string> {};
 
@@ -107,7 +112,34 @@ TEST_P(EveryBuiltinTest, LoadsAndValidates) {
   const Scenario s = load_builtin_scenario(GetParam());
   EXPECT_EQ(s.id(), GetParam());
   EXPECT_EQ(s.seed(), 1u);
-  if (s.has_manipulator()) {
+  if (IsAisRateScenario(GetParam())) {
+    // The full-scale AIS-rate family (docs/ais_rate.md): both ships Froude-scaled 1:70 in sea
+    // water, the thesis's gains scaled from model scale, 20 Hz control.
+    EXPECT_EQ(s.control_rate_hz(), 20);
+    EXPECT_EQ(s.plant_rate_hz(), 40);
+    EXPECT_EQ(s.leader().froude_scale(), 70);
+    EXPECT_EQ(s.follower().froude_scale(), 70);
+    EXPECT_EQ(s.follower().froude_density_ratio(), 1.025);
+    EXPECT_EQ(s.coordination().gains_froude_scale(), 70);
+    EXPECT_EQ(s.reference().distance_m(), 50);
+    EXPECT_EQ(s.reference().bearing_rad(), 1.5707963267948966);
+    EXPECT_TRUE(s.has_link());
+    const bool ten_hz = GetParam().ends_with(".10hz");
+    EXPECT_EQ(s.link().has_ais(), !ten_hz);
+    if (ten_hz) {
+      EXPECT_EQ(s.link().report_period_s(), 0.1);
+    } else {
+      // AisReporting's defaults are filled: class A intervals, the codec, 1 Hz fixes, stamps
+      // from the UTC second.
+      EXPECT_TRUE(s.link().ais().class_a_intervals());
+      EXPECT_TRUE(s.link().ais().quantize());
+      EXPECT_TRUE(s.link().ais().fix_on_utc_second());
+      EXPECT_EQ(s.link().ais().time_stamp(), UTC_SECOND);
+      EXPECT_DOUBLE_EQ(s.link().ais().changing_course_rate_rad_s(), 5.0 * kPiForAis / 180.0 / 30.0);
+      EXPECT_EQ(s.link().jitter_s(), 1);
+    }
+    EXPECT_TRUE(Contains(builtin_scenario_text(GetParam()), "Froude"));
+  } else if (s.has_manipulator()) {
     EXPECT_EQ(s.coordination().scheme(), VIRTUAL_VEHICLE);
     EXPECT_EQ(s.manipulator().leader_arm(), THESIS_LEADER_ARM);
     EXPECT_EQ(s.manipulator().follower_arm(), THESIS_FOLLOWER_ARM);
@@ -782,6 +814,63 @@ TEST(DescribeSchemaTest, ListsPathsUnitsRangesAndDefaults) {
   EXPECT_TRUE(Contains(line_of("duration_s"), "required"));
   EXPECT_TRUE(Contains(line_of("environment.bias.noise_clip_sigmas"), "default 3"));
   EXPECT_TRUE(Contains(line_of("follower.thrust_limits.enabled"), "default false"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The full-scale fields (issue 7, item 3): froude_scale, gains_froude_scale, link.ais.
+
+TEST(FroudeFieldsTest, DefaultToTheModelAsIdentified) {
+  const Scenario s = load_builtin_scenario("t5.1");
+  EXPECT_EQ(s.leader().froude_scale(), 1);
+  EXPECT_EQ(s.follower().froude_scale(), 1);
+  EXPECT_EQ(s.follower().froude_density_ratio(), 1);
+  EXPECT_FALSE(s.follower().model_thrust_limits());
+  EXPECT_EQ(s.coordination().gains_froude_scale(), 1);
+  // An absent link.ais is not created by the defaults (its presence selects AIS reporting).
+  EXPECT_FALSE(load_builtin_scenario("t5.1", {"link.report_period_s=0.1"}).link().has_ais());
+}
+
+TEST(FroudeFieldsTest, ScaleBelowOneIsRejectedNamingTheField) {
+  for (const char* field :
+       {"leader.froude_scale", "follower.froude_scale", "coordination.gains_froude_scale"}) {
+    const ConfigError e =
+        ExpectError([&] { load_builtin_scenario("ais.oc", {std::string(field) + "=0.5"}); });
+    EXPECT_EQ(e.field_path(), field) << e.what();
+    EXPECT_TRUE(Contains(e.what(), "0.5")) << field;
+  }
+  const ConfigError big =
+      ExpectError([] { load_builtin_scenario("ais.oc", {"follower.froude_scale=5000"}); });
+  EXPECT_EQ(big.field_path(), "follower.froude_scale");
+  const ConfigError rho =
+      ExpectError([] { load_builtin_scenario("ais.oc", {"follower.froude_density_ratio=2"}); });
+  EXPECT_EQ(rho.field_path(), "follower.froude_density_ratio");
+}
+
+TEST(FroudeFieldsTest, UnknownFieldInTheAisBlockIsNamed) {
+  const std::string text = Replace(builtin_scenario_text("ais.oc"), "time_stamp: UTC_SECOND }",
+                                   "time_stamp: UTC_SECOND report_interval_s: 3 }");
+  const ConfigError e = ExpectError([&] { load_scenario(WriteFile("ais_bad.pbtxt", text)); });
+  EXPECT_TRUE(Contains(e.what(), "report_interval_s"));
+  EXPECT_GT(e.line(), 0);
+}
+
+TEST(FroudeFieldsTest, AisFieldsAreRangeChecked) {
+  const ConfigError rate = ExpectError(
+      [] { load_builtin_scenario("ais.oc", {"link.ais.changing_course_rate_rad_s=0"}); });
+  EXPECT_EQ(rate.field_path(), "link.ais.changing_course_rate_rad_s");
+  const ConfigError lat =
+      ExpectError([] { load_builtin_scenario("ais.oc", {"link.ais.origin_latitude_deg=91"}); });
+  EXPECT_EQ(lat.field_path(), "link.ais.origin_latitude_deg");
+  const ConfigError period =
+      ExpectError([] { load_builtin_scenario("ais.oc", {"link.ais.report_period_s=-1"}); });
+  EXPECT_EQ(period.field_path(), "link.ais.report_period_s");
+  // Valid overrides load.
+  const Scenario s = load_builtin_scenario(
+      "ais.oc", {"link.ais.class_a_intervals=false", "link.ais.report_period_s=2",
+                 "link.ais.quantize=false", "link.ais.time_stamp=arrival"});
+  EXPECT_FALSE(s.link().ais().class_a_intervals());
+  EXPECT_EQ(s.link().ais().report_period_s(), 2);
+  EXPECT_EQ(s.link().ais().time_stamp(), ARRIVAL);
 }
 
 }  // namespace
