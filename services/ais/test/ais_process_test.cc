@@ -138,6 +138,15 @@ struct Heard {
     std::lock_guard<std::mutex> lock(mutex);
     return statics.count(mmsi) ? statics[mmsi].size() : 0;
   }
+  /// A reader callback that files every PositionReport by MMSI (and counts invalid ones).
+  PositionReader::Callback on_position() {
+    return PositionReader::Callback([this](const dds::PositionReport& m) {
+      const ais::PositionReport p = dds::to_plain(m);
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!ais::validate(p)) ++invalid;
+      positions[p.mmsi].push_back(p);
+    });
+  }
 };
 
 /// Waits until the gateway's writers have matched this test's readers (its --stats-out says so):
@@ -161,12 +170,7 @@ TEST(AisGatewayProcess, UdpAndTcpInputsPublishOnDdsAndCountEveryBadSentenceByRea
   dds::Participant participant(participant_options());
   Heard heard;
   PositionReader reports(participant, "alongside/position_report", "fleet_position_report_reader",
-                         PositionReader::Callback([&heard](const dds::PositionReport& m) {
-                           const ais::PositionReport p = dds::to_plain(m);
-                           std::lock_guard<std::mutex> lock(heard.mutex);
-                           if (!ais::validate(p)) ++heard.invalid;
-                           heard.positions[p.mmsi].push_back(p);
-                         }));
+                         heard.on_position());
   StaticReader statics(participant, "alongside/static_voyage_data", "static_voyage_data_reader",
                        StaticReader::Callback([&heard](const dds::StaticVoyageData& m) {
                          const ais::StaticVoyageData d = dds::to_plain(m);
@@ -601,11 +605,7 @@ TEST(AisGatewayProcess, TcpClientInputReconnectsAfterTheServerCloses) {
   dds::Participant participant(participant_options());
   Heard heard;
   PositionReader reports(participant, "alongside/position_report", "fleet_position_report_reader",
-                         PositionReader::Callback([&heard](const dds::PositionReport& m) {
-                           const ais::PositionReport p = dds::to_plain(m);
-                           std::lock_guard<std::mutex> lock(heard.mutex);
-                           heard.positions[p.mmsi].push_back(p);
-                         }));
+                         heard.on_position());
   const fs::path stats = dir / "stats.jsonl";
   Process gw(
       {ALONGSIDE_AIS_BIN, "--input", "tcp://127.0.0.1:" + std::to_string(port), "--reconnect-max-s",
@@ -720,11 +720,7 @@ TEST(AisGatewayProcess, GarbageOnEveryInputNeitherStopsNorBlocksTheGoodSentences
   dds::Participant participant(participant_options());
   Heard heard;
   PositionReader reports(participant, "alongside/position_report", "fleet_position_report_reader",
-                         PositionReader::Callback([&heard](const dds::PositionReport& m) {
-                           const ais::PositionReport p = dds::to_plain(m);
-                           std::lock_guard<std::mutex> lock(heard.mutex);
-                           heard.positions[p.mmsi].push_back(p);
-                         }));
+                         heard.on_position());
   const fs::path stats = dir / "stats.jsonl";
   Process gw(
       {ALONGSIDE_AIS_BIN, "--input", "udp://127.0.0.1:0", "--input", "tcp-listen://127.0.0.1:0",
