@@ -547,12 +547,8 @@ int run_gateway(int argc, char** argv) {
       return kBadInput;
     }
 
-    const std::chrono::system_clock::time_point epoch =
-        fleet.epoch_unix_ns ? std::chrono::system_clock::time_point(
-                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                      std::chrono::nanoseconds(*fleet.epoch_unix_ns)))
-                            : std::chrono::system_clock::now();
-    dds::ScaledClock clock(fleet.time_scale, epoch);
+    dds::ScaledClock clock(fleet.time_scale,
+                           service::unix_ns_time_point(service::fleet_epoch_unix_ns(fleet)));
     const double scale = fleet.time_scale;
     const std::int64_t replay_anchor_ns =
         fleet.epoch_unix_ns ? *fleet.epoch_unix_ns : std::numeric_limits<std::int64_t>::min();

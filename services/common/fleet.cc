@@ -81,6 +81,18 @@ void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& defaul
       ->check(CLI::ExistingFile);
 }
 
+std::int64_t fleet_epoch_unix_ns(const FleetOptions& o) {
+  return o.epoch_unix_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                      std::chrono::system_clock::now().time_since_epoch())
+                                      .count());
+}
+
+std::chrono::system_clock::time_point unix_ns_time_point(std::int64_t unix_ns) {
+  return std::chrono::system_clock::time_point(
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(
+          std::chrono::nanoseconds(unix_ns)));
+}
+
 void read_fleet_environment(CLI::App& app) {
   app.get_option("--domain")->envname("ALONGSIDE_DOMAIN");
   app.get_option("--profiles")->envname("ALONGSIDE_PROFILES");

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -64,6 +65,11 @@ void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& defaul
 /// and --epoch-unix-ns also read $ALONGSIDE_DOMAIN, $ALONGSIDE_PROFILES, $ALONGSIDE_TIME_SCALE,
 /// $ALONGSIDE_DURATION_S and $ALONGSIDE_EPOCH_UNIX_NS. Call after add_fleet_options().
 void read_fleet_environment(CLI::App& app);
+
+/// The fleet's epoch (scenario time 0), ns since the Unix epoch: --epoch-unix-ns, else now.
+std::int64_t fleet_epoch_unix_ns(const FleetOptions& o);
+/// unix_ns as a system_clock time point (dds::ScaledClock's epoch).
+std::chrono::system_clock::time_point unix_ns_time_point(std::int64_t unix_ns);
 
 /// A CLI11 check: a finite number in (0, max].
 CLI::Validator positive_up_to(double max, const std::string& name);

@@ -587,15 +587,9 @@ int run_follower(int argc, char** argv) {
     inbox.report_stats.store(&position_in->stats());
 
     // Default epoch: now, once DDS is up, so step 0 is not already late.
-    const std::int64_t epoch_unix_ns =
-        fleet.epoch_unix_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                         std::chrono::system_clock::now().time_since_epoch())
-                                         .count());
+    const std::int64_t epoch_unix_ns = service::fleet_epoch_unix_ns(fleet);
     spdlog::info("clock epoch_unix_ns={} time_scale={}", epoch_unix_ns, fleet.time_scale);
-    dds::ScaledClock clock(fleet.time_scale,
-                           std::chrono::system_clock::time_point(
-                               std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                   std::chrono::nanoseconds(epoch_unix_ns))));
+    dds::ScaledClock clock(fleet.time_scale, service::unix_ns_time_point(epoch_unix_ns));
     // The listeners check stamps against it from now on, and stop before it goes.
     struct ClockInInbox {
       Inbox& inbox;

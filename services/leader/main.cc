@@ -196,12 +196,8 @@ int run_leader(int argc, char** argv) {
       return kBadInput;
     }
 
-    const std::chrono::system_clock::time_point epoch =
-        fleet.epoch_unix_ns ? std::chrono::system_clock::time_point(
-                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                      std::chrono::nanoseconds(*fleet.epoch_unix_ns)))
-                            : std::chrono::system_clock::now();
-    dds::ScaledClock clock(fleet.time_scale, epoch);
+    dds::ScaledClock clock(fleet.time_scale,
+                           service::unix_ns_time_point(service::fleet_epoch_unix_ns(fleet)));
     const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
     // Wakes the clock's sleeps once a signal came (stop() is not async-signal-safe, so the
     // handler only counts and this thread acts). Stops and joins when the block ends.

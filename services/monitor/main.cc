@@ -630,14 +630,8 @@ int run_monitor(int argc, char** argv) {
   const dds::ParticipantOptions& participant_options = dds_start->options;
   const std::string& profiles_file = dds_start->profiles_file;
 
-  const std::int64_t epoch_unix_ns =
-      fleet.epoch_unix_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                       std::chrono::system_clock::now().time_since_epoch())
-                                       .count());
-  dds::ScaledClock clock(fleet.time_scale,
-                         std::chrono::system_clock::time_point(
-                             std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                 std::chrono::nanoseconds(epoch_unix_ns))));
+  const std::int64_t epoch_unix_ns = service::fleet_epoch_unix_ns(fleet);
+  dds::ScaledClock clock(fleet.time_scale, service::unix_ns_time_point(epoch_unix_ns));
 
   monitor::MonitorConfig config;
   config.leader_mmsi = leader_mmsi;

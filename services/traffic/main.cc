@@ -227,12 +227,8 @@ int run_traffic(int argc, char** argv) {
       return kBadInput;
     }
 
-    const std::chrono::system_clock::time_point epoch =
-        fleet.epoch_unix_ns ? std::chrono::system_clock::time_point(
-                                  std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                                      std::chrono::nanoseconds(*fleet.epoch_unix_ns)))
-                            : std::chrono::system_clock::now();
-    dds::ScaledClock clock(fleet.time_scale, epoch);
+    dds::ScaledClock clock(fleet.time_scale,
+                           service::unix_ns_time_point(service::fleet_epoch_unix_ns(fleet)));
     const std::int64_t epoch_unix_ns = clock.now_unix_ns() - clock.now_ns();
     std::jthread watcher = service::stop_clock_on_signal(clock);
     const auto batch_scenario_ns = static_cast<std::int64_t>(

@@ -203,9 +203,7 @@ int run_vessel(int argc, char** argv) {
     spdlog::error("ship identity rejected: {}", v.error().message());
     return kBadInput;
   }
-  const auto start_wall = std::chrono::system_clock::now();
-  const std::int64_t epoch_unix_ns = fleet.epoch_unix_ns.value_or(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(start_wall.time_since_epoch()).count());
+  const std::int64_t epoch_unix_ns = service::fleet_epoch_unix_ns(fleet);
   const std::int64_t command_timeout_ns = std::llround(command_timeout_s * 1e9);
   Shared shared;
   if (!latency_log_path.empty()) {
@@ -258,10 +256,7 @@ int run_vessel(int argc, char** argv) {
   int code = kOk;
   std::optional<dds::ScaledClock> clock;
   try {
-    clock.emplace(fleet.time_scale,
-                  std::chrono::system_clock::time_point(
-                      std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                          std::chrono::nanoseconds(epoch_unix_ns))));
+    clock.emplace(fleet.time_scale, service::unix_ns_time_point(epoch_unix_ns));
   } catch (const std::invalid_argument& e) {
     spdlog::error("clock rejected: {}", e.what());
     return kBadInput;

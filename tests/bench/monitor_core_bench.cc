@@ -178,34 +178,31 @@ void BM_SnapshotState(benchmark::State& state) {
 }
 BENCHMARK(BM_SnapshotState)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
-void BM_StateJson(benchmark::State& state) {
+/// Serialising one snapshot of state.range(0) vessels with `to_json` (with the fleet list
+/// when `with_fleet`); counter "bytes" is the event's size.
+template <typename ToJson>
+void bench_json(benchmark::State& state, bool with_fleet, ToJson to_json) {
   MonitorConfig c = bench_config();
   c.vessel_timeout_s = 1e6;
   MonitorCore core = filled_core(static_cast<std::size_t>(state.range(0)), c);
-  const monitor::Snapshot s = core.snapshot(kEpochNs + kSecondNs, false);
+  const monitor::Snapshot s = core.snapshot(kEpochNs + kSecondNs, with_fleet);
   std::size_t bytes = 0;
   for (auto _ : state) {
-    const std::string text = monitor::to_state_json(s);
+    const std::string text = to_json(s);
     bytes = text.size();
     benchmark::DoNotOptimize(text.data());
   }
   state.counters["bytes"] = static_cast<double>(bytes);
 }
+
+void BM_StateJson(benchmark::State& state) {
+  bench_json(state, false, [](const monitor::Snapshot& s) { return monitor::to_state_json(s); });
+}
 BENCHMARK(BM_StateJson)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
 void BM_FleetJson(benchmark::State& state) {
-  MonitorConfig c = bench_config();
-  c.vessel_timeout_s = 1e6;
-  MonitorCore core = filled_core(static_cast<std::size_t>(state.range(0)), c);
-  const monitor::Snapshot s = core.snapshot(kEpochNs + kSecondNs, true);
-  std::size_t bytes = 0;
-  for (auto _ : state) {
-    const std::string text = monitor::to_fleet_json(s);
-    bytes = text.size();
-    benchmark::DoNotOptimize(text.data());
-  }
-  state.counters["bytes"] = static_cast<double>(bytes);
-  state.SetBytesProcessed(static_cast<std::int64_t>(bytes) * state.iterations());
+  bench_json(state, true, [](const monitor::Snapshot& s) { return monitor::to_fleet_json(s); });
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.counters["bytes"]) * state.iterations());
 }
 BENCHMARK(BM_FleetJson)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 

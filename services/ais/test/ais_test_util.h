@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/common/wait_until.h"
 #include "tests/integration/process.h"
 
 namespace alongside::testing {
@@ -105,16 +106,6 @@ inline std::optional<nlohmann::json> last_stats(const std::filesystem::path& fil
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;  // a record being written
   }
-}
-
-/// Waits until pred holds or the deadline passes (polling every 20 ms).
-inline bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds deadline) {
-  const auto end = std::chrono::steady_clock::now() + deadline;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
 }
 
 inline sockaddr_in loopback(int port) {

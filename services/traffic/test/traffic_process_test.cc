@@ -35,6 +35,7 @@
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
 #include "tests/common/test_domain.h"
+#include "tests/common/wait_until.h"
 #include "tests/integration/process.h"
 
 namespace alongside {
@@ -96,14 +97,7 @@ struct Heard {
   }
 };
 
-bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds deadline) {
-  const auto end = std::chrono::steady_clock::now() + deadline;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(20ms);
-  }
-  return true;
-}
+using testing::wait_until;
 
 TEST(TrafficProcess, EveryVesselHeardAtTheRateWithTheNotAvailableFractionAndStopsOnSigterm) {
   const int domain = testing::test_domain();
