@@ -8,7 +8,10 @@
 #     alongside-monitor (its live summary on this terminal) on Fast DDS, ten times faster than
 #     real time for 300 scenario s (about 30 s), and prints where each process's log is; the
 #     monitor serves the fleet console on http://127.0.0.1:8080/ meanwhile (the operator token
-#     is printed; ALONGSIDE_DEMO_HTTP_PORT picks another port).
+#     is printed; ALONGSIDE_DEMO_HTTP_PORT picks another port), while alongside-record writes
+#     the voyage log (MCAP), and
+#  3. makes the run report from that log (alongside-report: errors per phase, thrust, link,
+#     plots).
 # Ctrl-C stops the fleet cleanly. Extra arguments go to alongside-fleet (e.g. --log-dir DIR).
 # ALONGSIDE_DEMO_DOMAIN picks the DDS domain (default 0, the deployment's).
 set -euo pipefail
@@ -19,7 +22,7 @@ out="$build/demo"
 "$root/deploy/install-deps.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" -j "$(nproc)" --target alongside-sim alongside-leader alongside-vessel \
-  alongside-follower alongside-monitor alongside-fleet
+  alongside-follower alongside-monitor alongside-fleet alongside-record alongside-report
 
 mkdir -p "$out"
 echo "== in-process simulator: t5.1 =="
@@ -47,3 +50,13 @@ fi
 "$build/services/fleet/alongside-fleet" "$deployment" "${fleet_args[@]}" "$@"
 echo
 echo "fleet logs: $out/fleet-logs/ (one file per process, and fleet.log)"
+echo "voyage log: $out/fleet-logs/voyage.mcap (MCAP; opens in Foxglove; docs/recording.md)"
+echo
+echo "== the run report: alongside-report =="
+if [[ -f "$out/fleet-logs/voyage.mcap" ]]; then
+  "$build/services/report/alongside-report" "$out/fleet-logs/voyage.mcap" --out "$out/report"
+  echo "report: $out/report/ (report.md, report.json, plots)"
+else
+  echo "no voyage log at $out/fleet-logs/voyage.mcap (another --log-dir?): run"
+  echo "  $build/services/report/alongside-report <log_dir>/voyage.mcap --out <dir>"
+fi

@@ -20,8 +20,12 @@ packages=(
   gpsd-clients
   # the NMEA decoder's fuzz target (tests/fuzz/run_fuzz.sh): clang with libFuzzer's runtime
   clang libclang-rt-14-dev
+  # MCAP logs (common/mcap, issue 8): zlib's CRC-32 and zstd chunk compression
+  zlib1g-dev libzstd-dev
   # figures
   gnuplot-nox
+  # alongside-report's tests parse its SVG figures as XML (tests/unit/report; Fast DDS needs it too)
+  libtinyxml2-dev
   # the network-level fault harness (tests/fault: network namespaces, veth, nftables)
   iproute2 nftables
   # the fleet console's browser tests and load measurement (tests/browser, tests/bench), headless

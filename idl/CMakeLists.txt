@@ -58,3 +58,67 @@ if(ALONGSIDE_SANITIZE)
                                                      -fno-omit-frame-pointer
                                                      -fno-sanitize-recover=all)
 endif()
+
+# --- alongside::proto: the recording schemas (issue 8) ---------------------------------------
+# idl/alongside.proto (package alongside.v1, the Protobuf mirror of alongside.idl) and the
+# Foxglove published schemas in idl/foxglove/ (package foxglove), compiled by protoc into one
+# static library. alongside.proto is compiled with the repository root as import path (known
+# as "idl/alongside.proto", header "idl/alongside.pb.h"); the Foxglove files with idl/ as
+# import path, so they keep Foxglove's own names ("foxglove/SceneUpdate.proto", header
+# "foxglove/SceneUpdate.pb.h") and the FileDescriptorSets written to MCAP carry them.
+# Generated code: no warning flags, SYSTEM include directory (as common/config does).
+get_filename_component(_proto_root "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
+set(_proto_gen "${CMAKE_CURRENT_BINARY_DIR}/proto_gen")
+# protobuf's own include directories, for google/protobuf/{timestamp,duration}.proto.
+set(_proto_pb_incs "$<TARGET_PROPERTY:protobuf::libprotobuf,INTERFACE_INCLUDE_DIRECTORIES>")
+
+set(_alongside_proto "${CMAKE_CURRENT_SOURCE_DIR}/alongside.proto")
+set(_alongside_pb "${_proto_gen}/idl/alongside.pb.h" "${_proto_gen}/idl/alongside.pb.cc")
+add_custom_command(
+  OUTPUT ${_alongside_pb}
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${_proto_gen}"
+  COMMAND protobuf::protoc "--cpp_out=${_proto_gen}" "-I${_proto_root}" "${_alongside_proto}"
+  DEPENDS "${_alongside_proto}" protobuf::protoc
+  COMMENT "Generating C++ from idl/alongside.proto"
+  VERBATIM)
+
+set(_foxglove_names
+    ArrowPrimitive
+    Color
+    CubePrimitive
+    CylinderPrimitive
+    KeyValuePair
+    LinePrimitive
+    LocationFix
+    ModelPrimitive
+    Point3
+    Pose
+    Quaternion
+    SceneEntity
+    SceneEntityDeletion
+    SceneUpdate
+    SpherePrimitive
+    TextPrimitive
+    TriangleListPrimitive
+    Vector3)
+set(_foxglove_protos "")
+set(_foxglove_pb "")
+foreach(_n IN LISTS _foxglove_names)
+  list(APPEND _foxglove_protos "${CMAKE_CURRENT_SOURCE_DIR}/foxglove/${_n}.proto")
+  list(APPEND _foxglove_pb "${_proto_gen}/foxglove/${_n}.pb.h" "${_proto_gen}/foxglove/${_n}.pb.cc")
+endforeach()
+add_custom_command(
+  OUTPUT ${_foxglove_pb}
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${_proto_gen}"
+  COMMAND protobuf::protoc "--cpp_out=${_proto_gen}" "-I${CMAKE_CURRENT_SOURCE_DIR}"
+          "$<$<BOOL:${_proto_pb_incs}>:-I$<JOIN:${_proto_pb_incs},;-I>>" ${_foxglove_protos}
+  DEPENDS ${_foxglove_protos} protobuf::protoc
+  COMMENT "Generating C++ from idl/foxglove/*.proto"
+  COMMAND_EXPAND_LISTS
+  VERBATIM)
+
+add_library(alongside_proto STATIC ${_alongside_pb} ${_foxglove_pb})
+add_library(alongside::proto ALIAS alongside_proto)
+target_include_directories(alongside_proto SYSTEM PUBLIC "$<BUILD_INTERFACE:${_proto_gen}>")
+target_link_libraries(alongside_proto PUBLIC protobuf::libprotobuf)
+set_target_properties(alongside_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -29,6 +29,12 @@ add_subdirectory(scenario)
 add_subdirectory(integration)
 add_subdirectory(fault)
 add_subdirectory(browser)
+# Independent readers of what Alongside writes (issue 8: MCAP with @mcap/core in Node).
+add_subdirectory(interop)
+# record_replay_test runs tests/interop's Node checker on a recorded fleet log.
+if(TARGET alongside_mcap_interop_node)
+  add_dependencies(record_replay_test alongside_mcap_interop_node)
+endif()
 # alongside-ais's tests (issue 7), kept with the service in services/ais/test.
 add_subdirectory(${PROJECT_SOURCE_DIR}/services/ais/test ${CMAKE_CURRENT_BINARY_DIR}/ais_gateway)
 if(ALONGSIDE_BUILD_BENCHMARKS)

@@ -112,6 +112,10 @@ struct ThrustCommand {
   std::int64_t valid_for_ns = 0;  ///< > 0
   /// Source time of the newest leader PositionReport the estimate had; 0: none.
   std::int64_t leader_report_time_ns = 0;
+  /// Source time of the newest OwnShipState the step had; 0: none.
+  std::int64_t own_state_time_ns = 0;
+  /// StationSetpoint samples the follower had taken from its reader (any verdict) so far.
+  std::uint64_t setpoints_taken = 0;
   double force_x_n = 0.0;    ///< X, N
   double force_y_n = 0.0;    ///< Y, N
   double moment_z_nm = 0.0;  ///< N, N m
@@ -157,6 +161,53 @@ constexpr std::string_view station_action_name(StationAction a) {
       return "break_away";
   }
   return "unknown";
+}
+
+/// "observer_controller", "virtual_vehicle"; "unspecified" for 0 and values out of range.
+constexpr std::string_view scheme_name(Scheme s) {
+  switch (s) {
+    case Scheme::kObserverController:
+      return "observer_controller";
+    case Scheme::kVirtualVehicle:
+      return "virtual_vehicle";
+    case Scheme::kUnspecified:
+      break;
+  }
+  return "unspecified";
+}
+
+/// "state", "output"; "unspecified" for 0 and values out of range.
+constexpr std::string_view feedback_name(Feedback f) {
+  switch (f) {
+    case Feedback::kState:
+      return "state";
+    case Feedback::kOutput:
+      return "output";
+    case Feedback::kUnspecified:
+      break;
+  }
+  return "unspecified";
+}
+
+/// The modes as the follower's logs, the monitor and the console name them: "waiting",
+/// "coordinating", "coasting" (MODE_PREDICTING), "safe", "rejoining" (MODE_REENTERING);
+/// "unspecified" for 0 and values out of range.
+constexpr std::string_view coordination_mode_name(CoordinationMode m) {
+  switch (m) {
+    case CoordinationMode::kWaiting:
+      return "waiting";
+    case CoordinationMode::kCoordinating:
+      return "coordinating";
+    case CoordinationMode::kPredicting:
+      return "coasting";
+    case CoordinationMode::kSafe:
+      return "safe";
+    case CoordinationMode::kReentering:
+      return "rejoining";
+    case CoordinationMode::kUnspecified:
+      break;
+  }
+  return "unspecified";
 }
 
 /// Operator -> follower. Reference vehicle (thesis Sec. 2.2.5, App. B):

@@ -278,6 +278,7 @@ Validation validate(const ThrustCommand& c) {
   if (auto e = check_time("ThrustCommand.leader_report_time_ns", c.leader_report_time_ns)) {
     return *e;
   }
+  if (auto e = check_time("ThrustCommand.own_state_time_ns", c.own_state_time_ns)) return *e;
   if (auto e = check_finite("ThrustCommand.force_x_n", c.force_x_n)) return *e;
   if (auto e = check_finite("ThrustCommand.force_y_n", c.force_y_n)) return *e;
   if (auto e = check_finite("ThrustCommand.moment_z_nm", c.moment_z_nm)) return *e;

@@ -167,6 +167,8 @@ ais::ThrustCommand to_plain(const ThrustCommand& msg) {
   p.source_time_ns = msg.source_time_ns();
   p.valid_for_ns = msg.valid_for_ns();
   p.leader_report_time_ns = msg.leader_report_time_ns();
+  p.own_state_time_ns = msg.own_state_time_ns();
+  p.setpoints_taken = msg.setpoints_taken();
   p.force_x_n = msg.force_x_n();
   p.force_y_n = msg.force_y_n();
   p.moment_z_nm = msg.moment_z_nm();
@@ -181,6 +183,8 @@ ThrustCommand to_dds(const ais::ThrustCommand& msg) {
   m.source_time_ns(msg.source_time_ns);
   m.valid_for_ns(msg.valid_for_ns);
   m.leader_report_time_ns(msg.leader_report_time_ns);
+  m.own_state_time_ns(msg.own_state_time_ns);
+  m.setpoints_taken(msg.setpoints_taken);
   m.force_x_n(msg.force_x_n);
   m.force_y_n(msg.force_y_n);
   m.moment_z_nm(msg.moment_z_nm);

@@ -381,6 +381,14 @@ WriterCore::~WriterCore() {
 
 bool WriterCore::write(void* sample) { return writer_->write(sample); }
 
+bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+  const auto ms = timeout.count();
+  const eprosima::fastrtps::Duration_t max_wait(
+      static_cast<std::int32_t>(ms / 1000), static_cast<std::uint32_t>((ms % 1000) * 1'000'000));
+  return writer_->wait_for_acknowledgments(max_wait) ==
+         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+}
+
 ReaderCore::ReaderCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
                        fdds::TypeSupport type, const std::string& profile,
                        fdds::DataReaderListener* listener)

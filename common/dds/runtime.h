@@ -181,6 +181,7 @@ class WriterCore {
   WriterCore& operator=(const WriterCore&) = delete;
 
   bool write(void* sample);
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout);
   StatusWaiter& status() { return status_; }
   const std::string& topic() const { return topic_; }
 
@@ -263,6 +264,12 @@ class Writer {
   /// Publishes one sample; false if Fast DDS refused it (a reliable writer whose history is
   /// full past its blocking time, say).
   [[nodiscard]] bool write(const T& sample) { return core_.write(const_cast<T*>(&sample)); }
+
+  /// Waits until every matched reliable reader has acknowledged every sample written so far,
+  /// or timeout passes; true if they have (always true for a BEST_EFFORT writer).
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+    return core_.wait_for_acknowledgments(timeout);
+  }
 
   /// Waits until at least `count` readers are matched or timeout passes; true if they are.
   bool wait_for_match(std::chrono::milliseconds timeout, int count = 1) {

@@ -8,6 +8,9 @@
   Participant profiles (the domain id comes from code or the domain flag, not from here):
     alongside_participant        default transports: shared memory + UDPv4 (is_default_profile)
     alongside_participant_udp    UDPv4 only (no shared memory), e.g. for tests and packet capture
+    alongside_participant_high_rate  shared memory with a 16384-message port queue and a 4 MiB
+                                 segment (not 512 / 512 KiB) + UDPv4: alongside-record's
+                                 default, and for publishers of thousands of samples/s
 
   DataWriter / DataReader profiles, one pair per topic role (<role>_writer, <role>_reader):
     position_report_*      PositionReport (leader, 10 Hz): BEST_EFFORT, VOLATILE, KEEP_LAST 1,
@@ -24,6 +27,12 @@
     ais_traffic_writer     PositionReport of AIS traffic (issue 6): as position_report_writer
                            but deadline 10 s, which the follower's reader (200 ms) does not match
     fleet_position_report_reader  PositionReport of every ship, for the monitor: deadline 10 s
+    replay_thrust_command_writer, replay_coordination_status_writer  alongside-replay (issue
+                           8): as the fleet's, KEEP_ALL (block, never overwrite unacknowledged)
+    record_<topic>_reader  alongside-record (issue 8): every topic, no deadline, lease or
+                           lifespan (match every writer, keep late samples), writers'
+                           reliability and durability, KEEP_LAST 64 (PositionReport 16) per
+                           instance
     ais_leader_position_report_reader  PositionReport of a leader known only through AIS
                            (issue 7: alongside-ais publishes on ais_traffic_writer), for the
                            follower's AIS leader link (its leader-link option): as
@@ -63,6 +72,18 @@
         <transport_id>alongside_udpv4</transport_id>
         <type>UDPv4</type>
       </transport_descriptor>
+      <!-- Shared memory for high sample rates (alongside_participant_high_rate): a listening
+           port queue of 16384 messages and a 4 MiB segment. Fast DDS's defaults, 512 messages
+           and 512 KiB, are 25 ms of a 20,000 samples/s stream at the receiver and about 2,600
+           samples in flight at the sender: one scheduling hiccup of the receiving process and
+           best-effort samples are lost (measured: tests/bench/record_bench.cc,
+           docs/recording.md). -->
+      <transport_descriptor>
+        <transport_id>alongside_high_rate_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>4194304</segment_size>
+        <port_queue_capacity>16384</port_queue_capacity>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="alongside_participant" is_default_profile="true">
@@ -71,6 +92,20 @@
       </rtps>
     </participant>
 
+    <!-- High sample rates (issue 8): alongside-record's default, and for a publisher of
+         thousands of samples per second (alongside-traffic with thousands of ships): shared
+         memory with a deep port queue and a large segment (alongside_high_rate_shm), and
+         UDPv4, the default participant's transports otherwise. -->
+    <participant profile_name="alongside_participant_high_rate">
+      <rtps>
+        <name>alongside_high_rate</name>
+        <userTransports>
+          <transport_id>alongside_high_rate_shm</transport_id>
+          <transport_id>alongside_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
     <participant profile_name="alongside_participant_udp">
       <rtps>
         <name>alongside_udp</name>
@@ -384,5 +419,164 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_reader>
+
+    <!-- alongside-record (issue 8): one reader per topic that matches every writer of the topic
+         and loses nothing it is handed. No deadline, liveliness lease or lifespan of its own
+         (all infinite: a requested deadline or lease must not be shorter than the offered one,
+         and a reader lifespan would drop late samples the log should keep); reliability as the
+         topic's writers offer it (a RELIABLE reader would not match the BEST_EFFORT writers);
+         TRANSIENT_LOCAL where the writers keep history, so a recorder that starts late still
+         gets the latest StaticVoyageData and StationSetpoint; KEEP_LAST 64 per instance (16 for
+         PositionReport's up to 20000 ships: Fast DDS wants max_samples >= max_instances x
+         max_samples_per_instance) so a burst for one ship between two listener calls is kept
+         (the listener takes at once). -->
+    <!-- PositionReport of every ship, for the recorder -->
+    <data_reader profile_name="record_position_report_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>320000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- OwnShipState, for the recorder -->
+    <data_reader profile_name="record_own_ship_state_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- ThrustCommand, for the recorder -->
+    <data_reader profile_name="record_thrust_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- CoordinationStatus, for the recorder -->
+    <data_reader profile_name="record_coordination_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- StaticVoyageData of every ship, for the recorder -->
+    <data_reader profile_name="record_static_voyage_data_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>80000</max_samples>
+          <max_instances>20000</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- StationSetpoint, for the recorder -->
+    <data_reader profile_name="record_station_setpoint_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>16000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- alongside-replay (issue 8): the writers of the RELIABLE topics as the fleet's, but KEEP_ALL
+         (the fleet's KEEP_LAST 1 drops a sample its reader has not acknowledged when the next
+         is written; a replay at k times the recorded pace must block instead, so that a
+         recorder of the replay gets every sample). Same reliability, durability, deadline and
+         liveliness as the fleet's, so they match the same readers. -->
+    <data_writer profile_name="replay_thrust_command_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>100000</max_samples>
+          <max_instances>10</max_instances>
+          <max_samples_per_instance>10000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_writer profile_name="replay_coordination_status_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>100000</max_samples>
+          <max_instances>10</max_instances>
+          <max_samples_per_instance>10000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
   </profiles>
 </dds>

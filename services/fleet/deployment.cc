@@ -149,6 +149,8 @@ ProcessKind to_kind(Kind k) {
       return ProcessKind::kFollower;
     case MONITOR:
       return ProcessKind::kMonitor;
+    case RECORDER:
+      return ProcessKind::kRecord;
     default:
       return ProcessKind::kOther;
   }
@@ -171,6 +173,8 @@ const char* kind_name(ProcessKind kind) {
       return "follower";
     case ProcessKind::kMonitor:
       return "monitor";
+    case ProcessKind::kRecord:
+      return "record";
     case ProcessKind::kOther:
       break;
   }
@@ -333,7 +337,7 @@ Plan load_deployment(const fs::path& file, const BinarySearch& search,
     }
     if (p.kind() == KIND_UNSPECIFIED) {
       issues.add(line("kind"), field("kind"),
-                 "missing: LEADER, VESSEL, FOLLOWER, MONITOR or OTHER");
+                 "missing: LEADER, VESSEL, FOLLOWER, MONITOR, RECORDER or OTHER");
     }
     plan_p.kind = to_kind(p.kind());
     plan_p.console = p.console();

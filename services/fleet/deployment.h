@@ -21,9 +21,9 @@ class DeploymentError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class ProcessKind { kLeader, kVessel, kFollower, kMonitor, kOther };
+enum class ProcessKind { kLeader, kVessel, kFollower, kMonitor, kRecord, kOther };
 
-/// "leader", "vessel", "follower", "monitor", "other".
+/// "leader", "vessel", "follower", "monitor", "record", "other".
 const char* kind_name(ProcessKind kind);
 
 /// Where default binaries are looked for (see find_binary).

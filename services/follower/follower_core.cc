@@ -375,23 +375,7 @@ ais::CoordinationMode mode_for(bool have_command, double report_age_s) {
   return ais::CoordinationMode::kSafe;
 }
 
-std::string_view mode_name(ais::CoordinationMode m) {
-  switch (m) {
-    case ais::CoordinationMode::kUnspecified:
-      return "unspecified";
-    case ais::CoordinationMode::kWaiting:
-      return "waiting";
-    case ais::CoordinationMode::kCoordinating:
-      return "coordinating";
-    case ais::CoordinationMode::kPredicting:
-      return "coasting";
-    case ais::CoordinationMode::kSafe:
-      return "safe";
-    case ais::CoordinationMode::kReentering:
-      return "rejoining";
-  }
-  return "unknown";
-}
+std::string_view mode_name(ais::CoordinationMode m) { return ais::coordination_mode_name(m); }
 
 std::string_view safe_policy_name(SafePolicy p) {
   switch (p) {

@@ -16,7 +16,23 @@
 //                      [--status-rate-hz HZ] [--duration-s S] [--start-standby]
 //                      [--switch-ramp-s S] [--switch-config SCENARIO] [--leader-link L]
 //                      [--log-level L]
+//   alongside-follower --rerun LOG [--rerun-tolerance-n X] [--rerun-json FILE|-] [the options
+//                      of the recorded run]
 //
+// --rerun LOG (issue 8): no DDS; reads the MCAP log of alongside-record (record::read_voyage),
+// re-runs the control step (follower::Coordinator, the one the live loop runs) on the recorded
+// leader reports, own-ship states and setpoints of --vessel-mmsi's follower as its recorded
+// ThrustCommands say it had them (leader_report_time_ns, own_state_time_ns, setpoints_taken;
+// services/follower/rerun.h says how, and what cannot be reproduced: the QoS link events),
+// and compares the thrust: a table on stdout (--rerun-json: also JSON), exit 0 when every
+// command agrees within --rerun-tolerance-n (|diff| <= X max(1, |recorded|)), 3 when not, 1
+// when the log or the options are bad. The origin and time scale come from the log's
+// alongside.fleet metadata unless given.
+//
+// The loop's logic is follower::Coordinator (services/follower/coordinator.h, DDS-free); this
+// file keeps the DDS endpoints, the mutex that guards the Coordinator's input side, the
+// report grace wait, the QoS link events, the logging and the status publishing. The options
+// are services/follower/follower_options.h's (shared with --rerun).
 // --leader-link ais (issue 7): the leader is known only through AIS, e.g. a real ship's feed
 // through alongside-ais, reporting every 2-10 s. The report reader requests a 12 s deadline
 // (profile ais_leader_position_report_reader, which matches the gateway's 10 s writer) instead
@@ -90,7 +106,7 @@
 //
 // Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
 // line or scenario, or DDS failed at start (the message names what); 2 the scheme failed
-// (non-finite input or output; never expected).
+// (non-finite input or output; never expected); --rerun: 0 within tolerance, 3 not.
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -104,6 +120,9 @@
 #include <condition_variable>
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -112,21 +131,27 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "common/ais/local_ned_frame.h"
 #include "common/ais/messages.h"
-#include "common/config/scenario_loader.h"
 #include "common/dds/adapter.h"
 #include "common/dds/runtime.h"
 #include "common/dds/scaled_clock.h"
-#include "common/sim/scenario_setup.h"
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
 #include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
+#include "services/follower/coordinator.h"
 #include "services/follower/follower_core.h"
+#include "services/follower/follower_options.h"
+#include "services/follower/rerun.h"
+
+#ifdef ALONGSIDE_HAVE_READ_VOYAGE
+#include "common/record/voyage.h"
+#endif
 
 #ifndef ALONGSIDE_DEFAULT_PROFILES_FILE
 #define ALONGSIDE_DEFAULT_PROFILES_FILE ""
@@ -137,32 +162,15 @@ namespace {
 
 using service::joined;
 using service::kBadInput;
-using service::kDefaultLeaderMmsi;
-using service::kDefaultOriginLatDeg;
-using service::kDefaultOriginLonDeg;
-using service::kDefaultVesselMmsi;
-using service::kNonFinite;
 using service::kOk;
-using service::positive_up_to;
 
 constexpr int kSchemeFailed = 2;
-
-/// --leader-link ais defaults (header comment): report age before COASTING and before SAFE,
-/// scenario s, and the reports' position error, m.
-constexpr double kAisCoastAfterS = 15.0;
-constexpr double kAisSafeAfterS = 40.0;
-constexpr double kAisPositionToleranceM = 10.0;
-
-/// Where the leader's reports come from: the fleet's 10 Hz leader, or AIS.
-enum class LeaderLink { kFleet, kAis };
+/// --rerun: the re-run's thrust is not within --rerun-tolerance-n of the recorded one.
+constexpr int kRerunDiverged = 3;
 
 /// Wall time a step due at a report's instant polls for it before it sleeps on the rest of
 /// --report-grace-ms.
 constexpr std::chrono::microseconds kGraceSpin{300};
-
-/// Scenario time past the epoch at start beyond which the follower counts as joining a running
-/// fleet (a restart), not as starting with it.
-constexpr std::int64_t kJoinLateAfterNs = 1'000'000'000;
 
 constexpr const char* kPositionTopic = service::topics::kPositionReport;
 constexpr const char* kOwnStateTopic = service::topics::kOwnShipState;
@@ -170,8 +178,6 @@ constexpr const char* kSetpointTopic = service::topics::kStationSetpoint;
 constexpr const char* kCommandTopic = service::topics::kThrustCommand;
 constexpr const char* kStatusTopic = service::topics::kCoordinationStatus;
 
-/// Defaults: the leader's (services/leader/main.cc) and the vessel's fictitious test MMSIs, and
-/// the leader's NED origin off Trondheim.
 /// Scenario seconds between status log lines.
 constexpr std::int64_t kLogPeriodNs = 10'000'000'000;
 
@@ -193,22 +199,16 @@ std::string counts_kv(const std::string& prefix, const follower::StreamCounts& c
   return out;
 }
 
-/// What the DDS listener threads hand to the control loop, under one mutex.
+/// What the DDS listener threads share with the control loop, under one mutex: the
+/// Coordinator's input side (coordinator.h) and the shell's own state.
 struct Inbox {
   std::mutex mutex;
-  follower::SampleGate gate;
-  follower::SetpointGate setpoints;
-  follower::LinkTracker link;
-  std::optional<follower::LeaderFix> newest_leader;    ///< newest accepted
-  std::optional<follower::LeaderFix> previous_leader;  ///< the accepted one before it
-  std::optional<follower::LeaderFix> fresh_leader;     ///< accepted, not yet used by a step
-  std::optional<follower::OwnFix> own;
-  std::optional<follower::OwnFix> previous_own;
-  std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> pending_setpoints;
+  follower::Coordinator& coordinator;
   bool leader_burst = false, own_burst = false, setpoint_burst = false;
   /// Notified when a leader report is accepted (the control step may be waiting for it).
   std::condition_variable leader_arrived;
-  /// newest_leader's source time, readable without the mutex (the step's short poll).
+  /// The newest accepted leader report's source time, readable without the mutex (the step's
+  /// short poll).
   std::atomic<std::int64_t> newest_leader_ns{0};
   /// Other follower instances seen publishing CoordinationStatus for the own vessel.
   std::vector<std::uint32_t> other_followers;
@@ -224,8 +224,7 @@ struct Inbox {
     return clock ? std::optional<std::int64_t>(clock->now_unix_ns()) : std::nullopt;
   }
 
-  Inbox(const ais::LocalNedFrame& frame, follower::Identity ids, follower::GateLimits limits)
-      : gate(frame, ids, limits), setpoints(ids) {}
+  explicit Inbox(follower::Coordinator& c) : coordinator(c) {}
 };
 
 /// Logs a rejection once per burst (a run of rejections on one stream); unexpected MMSIs and
@@ -251,6 +250,157 @@ void log_reject(const char* topic, const V& verdict, std::uint32_t mmsi, std::ui
   burst = true;
 }
 
+/// Logs what a control step did (setpoints, waiting, notes, modes, break-away, rejoin), in the
+/// order the loop did it.
+void log_step(const follower::StepOutput& out, const follower::Coordinator& coordinator,
+              const follower::ModeConfig& modes) {
+  const double t_s = out.t_s;
+  for (const follower::SetpointOutcome& s : out.setpoints) {
+    if (s.outcome.applied) {
+      spdlog::info(
+          "setpoint applied sequence_number={} action={} t_s={:.3f} mode={} broken_away={} "
+          "detail=\"{}\"",
+          s.setpoint.sequence_number, follower::action_name(s.setpoint.action), t_s,
+          follower::mode_name(s.mode), follower::break_away_name(s.broken_away), s.outcome.detail);
+    } else {
+      spdlog::warn("setpoint refused sequence_number={} action={} t_s={:.3f} mode={} reason=\"{}\"",
+                   s.setpoint.sequence_number, follower::action_name(s.setpoint.action), t_s,
+                   follower::mode_name(s.mode), s.outcome.detail);
+    }
+  }
+  if (out.waiting_change) {
+    if (*out.waiting_change == follower::Waiting::kNone) {
+      spdlog::info("coordinating t_s={:.3f} (inputs complete)", t_s);
+    } else {
+      spdlog::info("waiting for={} t_s={:.3f} (no commands)",
+                   follower::waiting_name(*out.waiting_change), t_s);
+    }
+  }
+  for (const std::string& note : out.notes) spdlog::info("{}", note);
+  if (out.failure) {
+    if (out.failure->reason == "non_finite") {
+      spdlog::error("scheme output non-finite t_s={}", t_s);
+    } else {
+      spdlog::error("scheme step failed t_s={} error=\"{}\"", t_s, out.failure->detail);
+    }
+    return;
+  }
+  if (const std::optional<follower::ModeChange>& change = out.mode_change) {
+    const bool to_safe = change->to == ais::CoordinationMode::kSafe;
+    const auto log_level = to_safe ? spdlog::level::warn : spdlog::level::info;
+    spdlog::log(log_level, "mode from={} to={} t_s={:.3f} reason=\"{}\"{}",
+                follower::mode_name(change->from), follower::mode_name(change->to), t_s,
+                change->reason,
+                to_safe ? fmt::format(" alarm=leader_reports_stale policy={}",
+                                      follower::safe_policy_name(modes.safe_policy))
+                        : std::string());
+    if (const std::optional<follower::SafeBreakAway>& b = out.safe_break_away) {
+      if (b->outcome) {
+        if (b->outcome->applied) {
+          spdlog::warn("break away t_s={:.3f} distance_m={} detail=\"{}\"", t_s, b->distance_m,
+                       b->outcome->detail);
+        } else {
+          spdlog::error("break away refused t_s={:.3f} reason=\"{}\"", t_s, b->outcome->detail);
+        }
+      } else {
+        spdlog::warn("break away t_s={:.3f}: already broken away ({}) distance_m={}", t_s,
+                     follower::break_away_name(b->broken_away), b->distance_m);
+      }
+    }
+    if (const std::optional<follower::CommandOutcome>& rejoin = out.rejoin) {
+      if (rejoin->applied) {
+        spdlog::info("rejoin t_s={:.3f} detail=\"{}\"", t_s, rejoin->detail);
+      } else {
+        spdlog::error("rejoin t_s={:.3f} reason=\"{}\"", t_s, rejoin->detail);
+      }
+    }
+  }
+  (void)coordinator;
+}
+
+/// The recorder's "alongside.fleet" metadata value `key` as a double, if there and numeric.
+std::optional<double> fleet_number(const std::map<std::string, std::string>& fleet,
+                                   const std::string& key) {
+  const auto it = fleet.find(key);
+  if (it == fleet.end()) return std::nullopt;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used != it->second.size() || !std::isfinite(v)) return std::nullopt;
+    return v;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+/// alongside-follower --rerun LOG (rerun.h): exit 0 within tolerance, 3 not, 1 bad input.
+int run_rerun(const CLI::App& app, follower::FollowerOptions options,
+              const follower::RerunOptions& rerun_options) {
+#ifndef ALONGSIDE_HAVE_READ_VOYAGE
+  (void)app;
+  (void)options;
+  spdlog::error("--rerun {}: this build has no MCAP log reader (common/record read_voyage)",
+                rerun_options.log);
+  return kBadInput;
+#else
+  record::Voyage voyage;
+  try {
+    voyage = record::read_voyage(rerun_options.log);
+  } catch (const std::exception& e) {
+    spdlog::error("--rerun: log rejected: {}", e.what());
+    return kBadInput;
+  }
+  // The recorded fleet's origin and time scale unless given: the frame must be the live one's.
+  for (const auto& [option, key, field] :
+       {std::tuple{"--origin-lat-deg", "origin_lat_deg", &options.fleet.origin_lat_deg},
+        std::tuple{"--origin-lon-deg", "origin_lon_deg", &options.fleet.origin_lon_deg},
+        std::tuple{"--time-scale", "time_scale", &options.fleet.time_scale}}) {
+    if (app.count(option) > 0) continue;
+    if (const std::optional<double> v = fleet_number(voyage.fleet, key)) {
+      *field = *v;
+      spdlog::info("--rerun: {}={} from the log's alongside.fleet metadata", key, *v);
+    }
+  }
+  const std::optional<follower::FollowerConfig> config =
+      follower::make_follower_config(app, options, 0);
+  if (!config) return kBadInput;
+  spdlog::info(
+      "rerun log={} scenario={} leader_mmsi={} vessel_mmsi={} period_ns={} position_reports={} "
+      "own_ship_states={} thrust_commands={} station_setpoints={} coordination_statuses={} "
+      "notes={} tolerance_n={}",
+      rerun_options.log, config->setup.scenario_id, config->ids.leader_mmsi,
+      config->ids.vessel_mmsi, config->period_ns, voyage.position_reports.size(),
+      voyage.own_ship_states.size(), voyage.thrust_commands.size(), voyage.station_setpoints.size(),
+      voyage.coordination_statuses.size(), voyage.notes.size(), rerun_options.tolerance_n);
+  for (const std::string& note : voyage.notes) spdlog::warn("log: {}", note);
+  follower::RerunResult result;
+  try {
+    result = follower::rerun(voyage, *config, rerun_options.tolerance_n);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("set-up rejected: {}", e.what());
+    return kBadInput;
+  }
+  // The table on stdout, or on stderr when the JSON goes to stdout (so that it parses).
+  (rerun_options.json == "-" ? std::cerr : std::cout)
+      << follower::rerun_table(result) << std::flush;
+  if (!rerun_options.json.empty()) {
+    const std::string json = follower::rerun_json(result);
+    if (rerun_options.json == "-") {
+      std::cout << json << std::flush;
+    } else {
+      std::ofstream out(rerun_options.json, std::ios::binary | std::ios::trunc);
+      out << json;
+      out.close();
+      if (!out) {
+        spdlog::error("--rerun-json {}: write failed", rerun_options.json);
+        return kBadInput;
+      }
+    }
+  }
+  return result.within_tolerance() ? kOk : kRerunDiverged;
+#endif
+}
+
 }  // namespace
 
 int run_follower(int argc, char** argv) {
@@ -259,192 +409,43 @@ int run_follower(int argc, char** argv) {
       "the leader's PositionReports (alongside/position_report) and the own vessel's "
       "OwnShipState (alongside/own_ship_state), takes StationSetpoints "
       "(alongside/station_setpoint), and publishes ThrustCommand (alongside/thrust_command) and "
-      "CoordinationStatus (alongside/coordination_status) over Fast DDS."};
-  std::string scenario_arg = "t5.1";
-  std::vector<std::string> overrides;
-  service::FleetOptions fleet;
-  std::optional<double> rate_opt;
-  std::uint32_t leader_mmsi = kDefaultLeaderMmsi;
-  std::uint32_t vessel_mmsi = kDefaultVesselMmsi;
-  double status_rate_hz = 5.0;
-  double command_valid_wall_ms = 100.0;
-  double report_grace_ms = 5.0;
-  follower::BetweenSamples between = follower::BetweenSamples::kExtrapolate;
-  follower::GateLimits limits;
-  follower::ModeConfig modes;
-  follower::StationOptions station_options;
-
-  app.add_option("--config", scenario_arg,
-                 "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
-                     ") or a .pbtxt/.json file, as for alongside-sim; coordination, reference, "
-                     "follower model and control rate are used")
-      ->capture_default_str();
-  app.add_option("--set", overrides,
-                 "Override one scenario field, e.g. --set reference.distance_m=2 (repeatable; "
-                 "see alongside-sim --help-config)");
-  service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
-  app.add_option("--rate-hz", rate_opt,
-                 "Control rate, per scenario second (default: the scenario's control_rate_hz)")
-      ->check(positive_up_to(1000.0, "RATE"));
-  app.add_option("--leader-mmsi", leader_mmsi, "The leader's MMSI, 9 digits")
-      ->check(CLI::Range(100'000'000U, 999'999'999U))
-      ->capture_default_str();
-  app.add_option("--vessel-mmsi", vessel_mmsi, "The own (supply) vessel's MMSI, 9 digits")
-      ->check(CLI::Range(100'000'000U, 999'999'999U))
-      ->capture_default_str();
-  LeaderLink leader_link = LeaderLink::kFleet;
-  app.add_option("--leader-link", leader_link,
-                 "fleet (the leader's 10 Hz reports: profile position_report_reader, 200 ms "
-                 "deadline) or ais (AIS-rate reports, e.g. through alongside-ais: profile "
-                 "ais_leader_position_report_reader, 12 s deadline; defaults --coast-after-s 15, "
-                 "--safe-after-s 40, --position-tolerance-m 10 unless given)")
-      ->transform(
-          CLI::CheckedTransformer(std::map<std::string, LeaderLink>{{"fleet", LeaderLink::kFleet},
-                                                                    {"ais", LeaderLink::kAis}},
-                                  CLI::ignore_case))
-      ->default_str("fleet");
-  app.add_option("--status-rate-hz", status_rate_hz, "CoordinationStatus rate, per scenario second")
-      ->check(positive_up_to(1000.0, "RATE"))
-      ->capture_default_str();
-  app.add_option("--command-valid-wall-ms", command_valid_wall_ms,
-                 "Least validity of a ThrustCommand in wall-clock ms (the window is the larger of "
-                 "3 control periods and this, in scenario time this times --time-scale)")
-      ->check(positive_up_to(10'000.0, "MS"))
-      ->capture_default_str();
-  app.add_option("--report-grace-ms", report_grace_ms,
-                 "Wall-clock ms a control step waits for a leader report that is due at its "
-                 "time (reports and steps share the scenario clock), at most half a control "
-                 "period; 0: never wait")
-      ->check(CLI::Range(0.0, 1000.0))
-      ->capture_default_str();
-  app.add_option("--between-samples", between,
-                 "Control steps between samples: extrapolate (dead-reckon the leader's reports, "
-                 "for at most 2 report intervals, and the own fix to the step's time) or hold "
-                 "(the thesis's discrete form: a report is used once, the scheme predicts in "
-                 "between; loses t3.3's formation with 10 Hz reports)")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, follower::BetweenSamples>{
-              {"extrapolate", follower::BetweenSamples::kExtrapolate},
-              {"hold", follower::BetweenSamples::kHold}},
-          CLI::ignore_case))
-      ->default_str("extrapolate");
-  app.add_option("--future-tolerance-s", limits.future_tolerance_s,
-                 "Drop a sample stamped more than this (scenario s) ahead of this process's now")
-      ->check(positive_up_to(3600.0, "S"))
-      ->capture_default_str();
-  app.add_option("--leader-max-speed-mps", limits.leader_max_speed_mps,
-                 "Leader speed bound: a report implying more is an outlier (dropped, counted)")
-      ->check(positive_up_to(1000.0, "MPS"))
-      ->capture_default_str();
-  app.add_option("--leader-max-accel-mps2", limits.leader_max_accel_mps2,
-                 "Leader acceleration bound: a report further off its dead-reckoned track than "
-                 "0.5 a dt^2 + --position-tolerance-m is an outlier")
-      ->check(positive_up_to(100.0, "MPS2"))
-      ->capture_default_str();
-  app.add_option("--position-tolerance-m", limits.position_tolerance_m,
-                 "Position error the leader's reports may have (GNSS, quantization), m")
-      ->check(positive_up_to(1e4, "M"))
-      ->capture_default_str();
-  app.add_option("--reanchor-after", limits.reanchor_after,
-                 "Consecutive mutually consistent outliers that re-anchor the leader's track")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  app.add_option("--coast-after-s", modes.coast_after_s,
-                 "Report age (scenario s) after which the follower is COASTING (predicting without "
-                 "correction)")
-      ->capture_default_str();
-  app.add_option("--safe-after-s", modes.safe_after_s,
-                 "Report age (scenario s) after which it declares SAFE and applies --safe-policy; "
-                 "also how long the leader is dead-reckoned on its newest report")
-      ->capture_default_str();
-  app.add_option("--safe-policy", modes.safe_policy,
-                 "In SAFE: break_away (the station glides out to --break-away-distance-m), hold "
-                 "(keep the station; both from the leader on its last course and speed) or "
-                 "slow_down (thrust to zero over --slow-down-s, then no commands: the vessel's "
-                 "stale alarm; the vessel drifts while the leader manoeuvres)")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, follower::SafePolicy>{
-              {"hold", follower::SafePolicy::kHold},
-              {"slow_down", follower::SafePolicy::kSlowDown},
-              {"break_away", follower::SafePolicy::kBreakAway}},
-          CLI::ignore_case))
-      ->default_str("break_away");
-  app.add_option("--slow-down-s", modes.slow_down_s,
-                 "slow_down: scenario s over which the thrust ramps to zero")
-      ->capture_default_str();
-  app.add_option("--break-away-distance-m", modes.break_away_distance_m,
-                 "break_away: station distance in SAFE, m (0: three times the station's)")
-      ->capture_default_str();
-  app.add_option("--rejoin-ramp-s", modes.rejoin_ramp_s,
-                 "REJOINING: scenario s over which the thrust blends from the last command to the "
-                 "scheme's (no spike when reports return)")
-      ->capture_default_str();
-  app.add_option("--rejoin-error-m", modes.rejoin_error_m,
-                 "REJOINING ends (COORDINATING) once |e| stays under this, m ...")
-      ->capture_default_str();
-  app.add_option("--rejoin-hold-s", modes.rejoin_hold_s, "... for this many scenario s")
-      ->capture_default_str();
-  app.add_flag(
-      "--start-standby", station_options.start_standby,
-      "Start broken away: the station at the break-away distance (--break-away-distance-m, "
-      "0: three times the scenario's), the scenario's station kept; the follower "
-      "approaches it only on an operator's StationSetpoint with action APPROACH");
-  app.add_option("--switch-ramp-s", station_options.switch_ramp_s,
-                 "Operator scheme switch (action SWITCH_SCHEME): scenario s over which the thrust "
-                 "cross-fades from the outgoing scheme (still stepped) to the incoming one, "
-                 "restarted from the measurements; 0: at once")
-      ->check(CLI::Range(0.0, 3600.0))
-      ->capture_default_str();
-  std::string switch_config;
-  app.add_option("--switch-config", switch_config,
-                 "Scenario (builtin id or file) naming the other scheme, same feedback: its "
-                 "coordination gains, estimator and acceleration feedforward are used when an "
-                 "operator switches to that scheme (default: the running scenario's gains; the "
-                 "thesis tunes each scheme apart, e.g. t5.2's for t5.1)");
+      "CoordinationStatus (alongside/coordination_status) over Fast DDS; or, with --rerun LOG, "
+      "re-runs a recorded voyage offline and compares the thrust."};
+  follower::FollowerOptions options;
+  follower::RerunOptions rerun_options;
+  follower::add_follower_options(app, options, ALONGSIDE_DEFAULT_PROFILES_FILE);
+  follower::add_rerun_options(app, rerun_options);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
-  service::start_logging("alongside-follower", fleet.log_level);
-  const char* report_profile = "position_report_reader";
-  if (leader_link == LeaderLink::kAis) {
-    report_profile = "ais_leader_position_report_reader";
-    if (app.count("--coast-after-s") == 0) modes.coast_after_s = kAisCoastAfterS;
-    if (app.count("--safe-after-s") == 0) modes.safe_after_s = kAisSafeAfterS;
-    if (app.count("--position-tolerance-m") == 0) {
-      limits.position_tolerance_m = kAisPositionToleranceM;
-    }
-  }
+  service::start_logging("alongside-follower", options.fleet.log_level);
+  if (!rerun_options.log.empty()) return run_rerun(app, options, rerun_options);
+  const service::FleetOptions& fleet = options.fleet;
+  const char* report_profile = follower::report_profile(options.leader_link);
 
   // ---- config ------------------------------------------------------------------------------
-  const std::optional<sim::SimulationSetup> loaded =
-      service::load_ship_scenario(scenario_arg, overrides, "no vessels");
-  if (!loaded) return kBadInput;
-  const sim::SimulationSetup& setup = *loaded;
-  if (!switch_config.empty()) {
-    station_options.switch_setup = service::load_ship_scenario(switch_config, {}, "no vessels");
-    if (!station_options.switch_setup) return kBadInput;
-  }
-  if (leader_mmsi == vessel_mmsi) {
-    spdlog::error("identity rejected: --leader-mmsi and --vessel-mmsi are both {}", leader_mmsi);
-    return kBadInput;
-  }
-  const double rate_hz = rate_opt.value_or(setup.control_rate_hz);
-  const double duration_s = fleet.duration_s.value_or(setup.duration_s);
-  const follower::Identity ids{leader_mmsi, vessel_mmsi};
   const auto follower_id = static_cast<std::uint32_t>(::getpid());
+  const std::optional<follower::FollowerConfig> config =
+      follower::make_follower_config(app, options, follower_id);
+  if (!config) return kBadInput;
+  const sim::SimulationSetup& setup = config->setup;
+  const follower::ModeConfig& modes = config->modes;
+  const follower::Identity ids = config->ids;
+  const double rate_hz = options.rate_opt.value_or(setup.control_rate_hz);
+  const double duration_s = fleet.duration_s.value_or(setup.duration_s);
   std::optional<ais::LocalNedFrame> frame;
-  std::optional<follower::StationControl> station;
+  std::optional<follower::Coordinator> coordinator;
   try {
-    frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
-    follower::validate(modes);
-    station.emplace(setup, modes, station_options);
+    frame.emplace(config->origin);
+    coordinator.emplace(*config, *frame);
   } catch (const std::invalid_argument& e) {
     spdlog::error("set-up rejected: {}", e.what());
     return kBadInput;
   }
+  follower::StationControl& station = coordinator->station();
 
   const std::optional<service::DdsSetup> dds_start =
       service::dds_setup(fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
@@ -452,14 +453,12 @@ int run_follower(int argc, char** argv) {
   const dds::ParticipantOptions& participant_options = dds_start->options;
   const std::string& profiles_file = dds_start->profiles_file;
 
-  const std::int64_t period_ns = std::llround(1e9 / rate_hz);
-  const double dt_s = static_cast<double>(period_ns) * 1e-9;
-  const std::int64_t status_period_ns = std::llround(1e9 / status_rate_hz);
-  const std::int64_t valid_for_ns =
-      follower::command_valid_for_ns(period_ns, command_valid_wall_ms * 1e-3, fleet.time_scale);
+  const std::int64_t period_ns = config->period_ns;
+  const std::int64_t status_period_ns = std::llround(1e9 / options.status_rate_hz);
+  const std::int64_t valid_for_ns = config->valid_for_ns;
   // Wall-clock wait for a due report: the grace, but at most half a control period.
   const auto grace_wall = std::chrono::nanoseconds(std::min<std::int64_t>(
-      std::llround(report_grace_ms * 1e6),
+      std::llround(options.report_grace_ms * 1e6),
       std::llround(0.5 * static_cast<double>(period_ns) / fleet.time_scale)));
   const std::int64_t end_ns =
       duration_s > 0.0 ? std::llround(duration_s * 1e9) : std::numeric_limits<std::int64_t>::max();
@@ -470,25 +469,28 @@ int run_follower(int argc, char** argv) {
       "origin_lon_deg={} command_valid_ns={} report_grace_wall_ns={} between_samples={} "
       "start_standby={} switch_ramp_s={} switch_config={} leader_link={} report_profile={} "
       "coast_after_s={} safe_after_s={} position_tolerance_m={} log_level={}",
-      scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
-      fleet.time_scale, fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz,
-      period_ns, status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
-      station->law().scheme(), station->law().feedback(), leader_mmsi, vessel_mmsi, follower_id,
-      fleet.origin_lat_deg, fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
-      follower::between_samples_name(between), station_options.start_standby,
-      station_options.switch_ramp_s, switch_config.empty() ? "none" : switch_config,
-      leader_link == LeaderLink::kAis ? "ais" : "fleet", report_profile, modes.coast_after_s,
-      modes.safe_after_s, limits.position_tolerance_m, fleet.log_level);
-  if (station_options.start_standby) {
+      options.scenario_arg, setup.scenario_id, joined(options.overrides), fleet.domain,
+      profiles_file, fleet.time_scale,
+      fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz, period_ns,
+      options.status_rate_hz, duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled",
+      station.law().scheme(), station.law().feedback(), ids.leader_mmsi, ids.vessel_mmsi,
+      follower_id, fleet.origin_lat_deg, fleet.origin_lon_deg, valid_for_ns, grace_wall.count(),
+      follower::between_samples_name(config->between), config->station_options.start_standby,
+      config->station_options.switch_ramp_s,
+      options.switch_config.empty() ? "none" : options.switch_config,
+      options.leader_link == follower::LeaderLink::kAis ? "ais" : "fleet", report_profile,
+      modes.coast_after_s, modes.safe_after_s, config->limits.position_tolerance_m,
+      fleet.log_level);
+  if (config->station_options.start_standby) {
     spdlog::info("standby station={} kept_distance_m={} (approach on an operator's APPROACH)",
-                 station->station().distance_m, station->kept_station()->distance_m);
+                 station.station().distance_m, station.kept_station()->distance_m);
   }
 
   service::install_signal_handlers();
 
-  Inbox inbox(*frame, ids, limits);
-  std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0, steps = 0;
-  std::uint64_t setpoints_applied = 0, setpoints_refused = 0, report_waits = 0;
+  Inbox inbox(*coordinator);
+  std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0;
+  std::uint64_t report_waits = 0;
   std::string stop_reason = "duration";
   double last_t_s = 0.0;
   int code = kOk;
@@ -505,65 +507,58 @@ int run_follower(int argc, char** argv) {
       participant.emplace(participant_options);
       command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
       status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
-      position_in.emplace(*participant, kPositionTopic, report_profile,
-                          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
-                            const ais::PositionReport plain = dds::to_plain(msg);
-                            std::lock_guard<std::mutex> lock(inbox.mutex);
-                            const follower::Verdict<follower::LeaderFix> v =
-                                inbox.gate.accept(plain, inbox.now_unix_ns());
-                            if (v) {
-                              if (inbox.leader_burst)
-                                spdlog::info("{} samples valid again", kPositionTopic);
-                              inbox.leader_burst = false;
-                              inbox.previous_leader = inbox.newest_leader;
-                              inbox.newest_leader = v.value;
-                              inbox.newest_leader_ns.store(v.value->source_time_ns,
-                                                           std::memory_order_release);
-                              inbox.fresh_leader = v.value;
-                              inbox.link.on_report(v.value->source_time_ns);
-                              if (const dds::LinkStats* st = inbox.report_stats.load()) {
-                                inbox.deadline_missed_at_report = st->deadline_missed.load();
-                                inbox.liveliness_changes_at_report = st->liveliness_changes.load();
-                              }
-                              inbox.leader_arrived.notify_one();
-                            } else {
-                              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number,
-                                         inbox.leader_burst, inbox.gate.leader_counts());
-                            }
-                          }));
+      position_in.emplace(
+          *participant, kPositionTopic, report_profile,
+          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
+            const ais::PositionReport plain = dds::to_plain(msg);
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            const follower::Verdict<follower::LeaderFix> v =
+                inbox.coordinator.on_report(plain, inbox.now_unix_ns());
+            if (v) {
+              if (inbox.leader_burst) spdlog::info("{} samples valid again", kPositionTopic);
+              inbox.leader_burst = false;
+              inbox.newest_leader_ns.store(v.value->source_time_ns, std::memory_order_release);
+              if (const dds::LinkStats* st = inbox.report_stats.load()) {
+                inbox.deadline_missed_at_report = st->deadline_missed.load();
+                inbox.liveliness_changes_at_report = st->liveliness_changes.load();
+              }
+              inbox.leader_arrived.notify_one();
+            } else {
+              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number, inbox.leader_burst,
+                         inbox.coordinator.gate().leader_counts());
+            }
+          }));
       own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader",
                      OwnStateReader::Callback([&inbox](const dds::OwnShipState& msg) {
                        const ais::OwnShipState plain = dds::to_plain(msg);
                        std::lock_guard<std::mutex> lock(inbox.mutex);
                        const follower::Verdict<follower::OwnFix> v =
-                           inbox.gate.accept(plain, inbox.now_unix_ns());
+                           inbox.coordinator.on_own_state(plain, inbox.now_unix_ns());
                        if (v) {
                          if (inbox.own_burst) {
                            spdlog::info("{} samples valid again", kOwnStateTopic);
                          }
                          inbox.own_burst = false;
-                         inbox.previous_own = inbox.own;
-                         inbox.own = v.value;
                        } else {
                          log_reject(kOwnStateTopic, v, plain.position.mmsi,
                                     plain.position.sequence_number, inbox.own_burst,
-                                    inbox.gate.own_counts());
+                                    inbox.coordinator.gate().own_counts());
                        }
                      }));
-      setpoint_in.emplace(
-          *participant, kSetpointTopic, "station_setpoint_reader",
-          SetpointReader::Callback([&inbox](const dds::StationSetpoint& msg) {
-            const ais::StationSetpoint plain = dds::to_plain(msg);
-            std::lock_guard<std::mutex> lock(inbox.mutex);
-            const follower::Verdict<control::ReferenceOffset> v = inbox.setpoints.accept(plain);
-            if (v) {
-              inbox.setpoint_burst = false;
-              inbox.pending_setpoints.emplace_back(plain, *v.value);
-            } else {
-              log_reject(kSetpointTopic, v, plain.vessel_mmsi, plain.sequence_number,
-                         inbox.setpoint_burst, inbox.setpoints.counts());
-            }
-          }));
+      setpoint_in.emplace(*participant, kSetpointTopic, "station_setpoint_reader",
+                          SetpointReader::Callback([&inbox](const dds::StationSetpoint& msg) {
+                            const ais::StationSetpoint plain = dds::to_plain(msg);
+                            std::lock_guard<std::mutex> lock(inbox.mutex);
+                            const follower::Verdict<control::ReferenceOffset> v =
+                                inbox.coordinator.on_setpoint(plain);
+                            if (v) {
+                              inbox.setpoint_burst = false;
+                            } else {
+                              log_reject(kSetpointTopic, v, plain.vessel_mmsi,
+                                         plain.sequence_number, inbox.setpoint_burst,
+                                         inbox.coordinator.setpoint_gate().counts());
+                            }
+                          }));
       // A second follower for the own vessel: two controllers would fight over one ship. Its
       // CoordinationStatus gives it away; reported once per instance (the vessel refuses its
       // commands while ours are fresh).
@@ -608,22 +603,13 @@ int run_follower(int argc, char** argv) {
     // handler only counts and this thread acts). Stops and joins when the block ends.
     std::jthread watcher = service::stop_clock_on_signal(clock);
 
-    std::optional<control::CoordinationCommand> last_command;
-    follower::ModeMachine machine(modes);
-    /// The last thrust sent (zero while not commanding): REJOINING blends from it.
-    Eigen::Vector3d last_sent_tau = Eigen::Vector3d::Zero(),
-                    rejoin_from_tau = Eigen::Vector3d::Zero();
-    std::array<bool, 3> last_saturated{};
-    ais::CoordinationMode mode = ais::CoordinationMode::kWaiting;
-    follower::Waiting waiting = follower::Waiting::kNone;
     bool write_burst = false;
     std::uint64_t status_seq = 0;
     // A late start on a shared epoch joins the control grid where it is now.
     const std::int64_t now0 = clock.now_ns();
     const std::int64_t k0 = now0 > 0 ? (now0 + period_ns - 1) / period_ns : 0;
-    if (now0 > kJoinLateAfterNs) {
-      machine.join_running_fleet();
-      station->join_running_fleet();
+    if (now0 > follower::kJoinLateAfterNs) {
+      coordinator->join_running_fleet();
       spdlog::warn(
           "joined a running fleet t_s={:.3f}: rejoining from the measured state (estimator "
           "started on it, station approached by dynamic synchronization), thrust blended in "
@@ -644,11 +630,7 @@ int run_follower(int argc, char** argv) {
       const std::int64_t now_unix_ns = epoch_unix_ns + t_ns;
 
       // ---- take what arrived -----------------------------------------------------------------
-      follower::Assembly assembly;
-      follower::LinkEvents link_events;
-      std::optional<follower::LeaderFix> newest_leader, previous_leader;
-      std::optional<follower::OwnFix> own_now;
-      std::vector<std::pair<ais::StationSetpoint, control::ReferenceOffset>> setpoints;
+      follower::StepInputs inputs;
       {
         std::unique_lock<std::mutex> lock(inbox.mutex);
         // A report due at this step's time (the leader publishes on the same scenario grid)
@@ -656,10 +638,10 @@ int run_follower(int argc, char** argv) {
         // "Due" is judged from the newest report, not from whether one is still unused: a
         // report that once arrived just after its step must not make every later step skip
         // its wait and run one report behind.
-        const double report_rate_hz = inbox.link.report_rate_hz();
-        if (grace_wall.count() > 0 && inbox.newest_leader && report_rate_hz > 0.0) {
+        const double report_rate_hz = coordinator->report_rate_hz();
+        if (grace_wall.count() > 0 && coordinator->newest_leader() && report_rate_hz > 0.0) {
           const std::int64_t due_unix_ns =
-              inbox.newest_leader->source_time_ns + std::llround(1e9 / report_rate_hz);
+              coordinator->newest_leader()->source_time_ns + std::llround(1e9 / report_rate_hz);
           if (due_unix_ns <= now_unix_ns + period_ns / 2 &&
               due_unix_ns > now_unix_ns - period_ns / 2) {
             ++report_waits;
@@ -679,24 +661,9 @@ int run_follower(int argc, char** argv) {
             inbox.leader_arrived.wait_until(lock, start + grace_wall, arrived);
           }
         }
-        assembly = follower::assemble(t_s, inbox.fresh_leader, inbox.newest_leader.has_value(),
-                                      inbox.own, station->feedback());
-        if (assembly.measurements) {
-          inbox.fresh_leader.reset();
-          follower::between_samples(*assembly.measurements, between, now_unix_ns,
-                                    inbox.newest_leader, inbox.previous_leader, *inbox.own,
-                                    inbox.previous_own, modes.safe_after_s);
-          follower::add_reported_rates(*assembly.measurements, inbox.newest_leader, *inbox.own);
-          if (machine.mode() == ais::CoordinationMode::kSafe) {
-            follower::hold_last_course(*assembly.measurements, now_unix_ns, inbox.newest_leader,
-                                       inbox.previous_leader, modes.safe_after_s);
-          }
-        }
-        newest_leader = inbox.newest_leader;
-        previous_leader = inbox.previous_leader;
-        own_now = inbox.own;
         // The report link's QoS events since the newest report (ModeMachine: at least
         // COASTING while they last). Deadline and liveliness lease are wall time.
+        follower::LinkEvents link_events;
         const dds::LinkStats& report_stats = position_in->stats();
         link_events.deadline_missed =
             report_stats.deadline_missed.load() > inbox.deadline_missed_at_report;
@@ -704,117 +671,19 @@ int run_follower(int argc, char** argv) {
             report_stats.alive_writers.load() == 0 &&
             report_stats.liveliness_changes.load() > inbox.liveliness_changes_at_report;
         link_events.report_interval_s = report_rate_hz > 0.0 ? 1.0 / report_rate_hz : 0.0;
-        setpoints.swap(inbox.pending_setpoints);
-      }
-      for (const auto& [msg, offset] : setpoints) {
-        (void)offset;  // the gate's decoding; StationControl reads the message's fields
-        const follower::CommandOutcome outcome = station->apply(msg, machine.mode());
-        if (outcome.applied) {
-          ++setpoints_applied;
-          spdlog::info(
-              "setpoint applied sequence_number={} action={} t_s={:.3f} mode={} broken_away={} "
-              "detail=\"{}\"",
-              msg.sequence_number, follower::action_name(msg.action), t_s,
-              follower::mode_name(machine.mode()),
-              follower::break_away_name(station->broken_away()), outcome.detail);
-        } else {
-          ++setpoints_refused;
-          spdlog::warn(
-              "setpoint refused sequence_number={} action={} t_s={:.3f} mode={} reason=\"{}\"",
-              msg.sequence_number, follower::action_name(msg.action), t_s,
-              follower::mode_name(machine.mode()), outcome.detail);
-        }
+        inputs = coordinator->take_inputs(k, now_unix_ns, link_events);
       }
 
-      // ---- step ------------------------------------------------------------------------------
-      const double report_age_s =
-          newest_leader ? static_cast<double>(now_unix_ns - newest_leader->source_time_ns) * 1e-9
-                        : 0.0;
-      if (!assembly.measurements) {
-        if (assembly.waiting != waiting) {
-          spdlog::info("waiting for={} t_s={:.3f} (no commands)",
-                       follower::waiting_name(assembly.waiting), t_s);
-        }
-        waiting = assembly.waiting;
-      } else {
-        if (waiting != follower::Waiting::kNone) {
-          spdlog::info("coordinating t_s={:.3f} (inputs complete)", t_s);
-        }
-        waiting = follower::Waiting::kNone;
-        try {
-          last_command = station->step(*assembly.measurements, dt_s);
-          for (const std::string& note : station->take_notes()) spdlog::info("{}", note);
-        } catch (const std::invalid_argument& e) {
-          spdlog::error("scheme step failed t_s={} error=\"{}\"", t_s, e.what());
-          code = kSchemeFailed;
-          stop_reason = "scheme_failed";
-          break;
-        }
-        if (!last_command->tau_b.allFinite()) {
-          spdlog::error("scheme output non-finite t_s={}", t_s);
-          code = kSchemeFailed;
-          stop_reason = "non_finite";
-          break;
-        }
-        ++steps;
-        last_saturated = follower::saturation(last_command->tau_b, setup.follower_thrust_limits);
-        {
-          std::lock_guard<std::mutex> lock(inbox.mutex);
-          inbox.link.on_step(last_saturated[0] || last_saturated[1] || last_saturated[2]);
-        }
+      // ---- step, modes, command (follower::Coordinator) --------------------------------------
+      const follower::StepOutput out = coordinator->step(std::move(inputs));
+      log_step(out, *coordinator, modes);
+      if (out.failure) {
+        code = kSchemeFailed;
+        stop_reason = out.failure->reason;
+        break;
       }
-      // ---- modes (follower::ModeMachine) -----------------------------------------------------
-      const std::optional<follower::LeaderFrameError> error_now =
-          follower::measured_error(newest_leader, previous_leader, own_now, station->station());
-      const std::optional<double> error_m =
-          error_now ? std::optional<double>(std::hypot(error_now->along_m, error_now->across_m))
-                    : std::nullopt;
-      if (const std::optional<follower::ModeChange> change =
-              machine.step(t_s, assembly.measurements.has_value(),
-                           newest_leader ? std::optional<double>(report_age_s) : std::nullopt,
-                           error_m, link_events)) {
-        const bool to_safe = change->to == ais::CoordinationMode::kSafe;
-        const auto log_level = to_safe ? spdlog::level::warn : spdlog::level::info;
-        spdlog::log(log_level, "mode from={} to={} t_s={:.3f} reason=\"{}\"{}",
-                    follower::mode_name(change->from), follower::mode_name(change->to), t_s,
-                    change->reason,
-                    to_safe ? fmt::format(" alarm=leader_reports_stale policy={}",
-                                          follower::safe_policy_name(modes.safe_policy))
-                            : std::string());
-        if (to_safe && modes.safe_policy == follower::SafePolicy::kBreakAway) {
-          if (const std::optional<follower::CommandOutcome> out = station->break_away_for_safe()) {
-            if (out->applied) {
-              spdlog::warn("break away t_s={:.3f} distance_m={} detail=\"{}\"", t_s,
-                           station->station().distance_m, out->detail);
-            } else {
-              spdlog::error("break away refused t_s={:.3f} reason=\"{}\"", t_s, out->detail);
-            }
-          } else {
-            spdlog::warn("break away t_s={:.3f}: already broken away ({}) distance_m={}", t_s,
-                         follower::break_away_name(station->broken_away()),
-                         station->station().distance_m);
-          }
-        }
-        if (change->to == ais::CoordinationMode::kReentering) {
-          rejoin_from_tau = last_sent_tau;
-          const follower::CommandOutcome out = station->rejoin();
-          if (out.applied) {
-            spdlog::info("rejoin t_s={:.3f} detail=\"{}\"", t_s, out.detail);
-          } else {
-            spdlog::error("rejoin t_s={:.3f} reason=\"{}\"", t_s, out.detail);
-          }
-        }
-      }
-      mode = machine.mode();
-      if (assembly.measurements && machine.commanding(t_s)) {
-        Eigen::Vector3d tau_b = last_command->tau_b * machine.thrust_scale(t_s);
-        const double w = machine.rejoin_weight(t_s);
-        if (w < 1.0) tau_b = w * tau_b + (1.0 - w) * rejoin_from_tau;
-        const ais::ThrustCommand cmd = follower::make_command(
-            ids, follower_id, static_cast<std::uint64_t>(k), now_unix_ns, valid_for_ns,
-            newest_leader ? newest_leader->source_time_ns : 0, tau_b);
-        last_sent_tau = tau_b;
-        if (command_out->write(dds::to_dds(cmd))) {
+      if (out.command) {
+        if (command_out->write(dds::to_dds(*out.command))) {
           ++commands_sent;
           write_burst = false;
         } else {
@@ -824,41 +693,19 @@ int run_follower(int argc, char** argv) {
           }
           write_burst = true;
         }
-      } else {
-        last_sent_tau.setZero();
       }
+      const ais::CoordinationMode mode = coordinator->mode();
 
       // ---- status ----------------------------------------------------------------------------
       if (t_ns >= next_status_ns) {
         next_status_ns += status_period_ns;
-        follower::StatusInput in;
-        in.ids = ids;
-        in.follower_id = follower_id;
-        in.sequence_number = status_seq++;
-        in.source_time_ns = now_unix_ns;
-        in.mode = mode;
-        in.scheme = station->scheme();
-        in.feedback = station->feedback();
-        in.command = last_command;
-        in.newest_leader = newest_leader;
-        in.previous_leader = previous_leader;
-        in.offset = station->station();
-        in.leader_estimate_n = station->leader_estimate_n();
-        in.frame = &*frame;
-        in.broken_away = station->broken_away() != follower::BreakAway::kNone;
-        in.setpoints_applied = setpoints_applied;
-        in.setpoints_refused = setpoints_refused;
-        in.commands_sent = commands_sent;
-        in.saturated = last_saturated;
         ais::CoordinationStatus status;
         {
           std::lock_guard<std::mutex> lock(inbox.mutex);
-          in.own = inbox.own;
-          in.leader_counts = &inbox.gate.leader_counts();
-          in.own_counts = &inbox.gate.own_counts();
-          in.setpoint_counts = &inbox.setpoints.counts();
-          in.report_rate_hz = inbox.link.report_rate_hz();
-          in.saturation_fraction = inbox.link.saturation_fraction();
+          follower::StatusInput in = coordinator->status_input();
+          in.sequence_number = status_seq++;
+          in.source_time_ns = now_unix_ns;
+          in.commands_sent = commands_sent;
           status = follower::make_status(in);
         }
         // The QoS events of the endpoints (Fast DDS listener counts, wall-time periods).
@@ -887,24 +734,26 @@ int run_follower(int argc, char** argv) {
               status.heading_error_rad, status.report_age_s, status.report_rate_hz,
               status.reports_received, status.reports_rejected, status.reports_lost,
               status.reports_deadline_missed, status.reports_dds_lost, status.leader_alive,
-              status.own_states_deadline_missed, status.commands_deadline_missed, setpoints_applied,
-              setpoints_refused, follower::scheme_name(station->scheme()),
-              follower::break_away_name(station->broken_away()), station->station().distance_m);
+              status.own_states_deadline_missed, status.commands_deadline_missed,
+              coordinator->setpoints_applied(), coordinator->setpoints_refused(),
+              follower::scheme_name(station.scheme()),
+              follower::break_away_name(station.broken_away()), station.station().distance_m);
         }
       }
     }
   }
   // The readers are gone: nothing touches the inbox any more.
+  const follower::Coordinator& c = *coordinator;
   spdlog::info(
       "stopped reason={} t_s={:.3f} steps={} commands_sent={} status_sent={} write_failed={} "
       "{} {} setpoints_accepted={} setpoints_invalid={} setpoints_other_vessel={} "
       "setpoints_applied={} setpoints_refused={} report_waits={} other_followers={} signals={}",
-      stop_reason, last_t_s, steps, commands_sent, status_sent, write_failed,
-      counts_kv("reports", inbox.gate.leader_counts()),
-      counts_kv("own_states", inbox.gate.own_counts()), inbox.setpoints.counts().accepted,
-      inbox.setpoints.counts().of(follower::Reject::kInvalid),
-      inbox.setpoints.counts().of(follower::Reject::kOtherVessel), setpoints_applied,
-      setpoints_refused, report_waits, inbox.other_followers.size(), service::signal_count());
+      stop_reason, last_t_s, c.steps(), commands_sent, status_sent, write_failed,
+      counts_kv("reports", c.gate().leader_counts()),
+      counts_kv("own_states", c.gate().own_counts()), c.setpoint_gate().counts().accepted,
+      c.setpoint_gate().counts().of(follower::Reject::kInvalid),
+      c.setpoint_gate().counts().of(follower::Reject::kOtherVessel), c.setpoints_applied(),
+      c.setpoints_refused(), report_waits, inbox.other_followers.size(), service::signal_count());
   return code;
 }
 

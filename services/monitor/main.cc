@@ -362,7 +362,7 @@ class Commander {
         "source_time_ns={}",
         request.client, name, monitor::action_idl_name(sp.action), sp.sequence_number,
         sp.vessel_mmsi, sp.leader_mmsi, sp.distance_m, sp.bearing_rad, sp.heading_offset_rad,
-        monitor::scheme_name(sp.scheme), sp.source_time_ns);
+        ais::scheme_name(sp.scheme), sp.source_time_ns);
     return {202, json{{"accepted", true},
                       {"sequence_number", sp.sequence_number},
                       {"command", name},

@@ -122,48 +122,6 @@ std::string_view fleet_role_name(FleetRole role) {
   return "traffic";
 }
 
-std::string_view mode_name(ais::CoordinationMode mode) {
-  switch (mode) {
-    case ais::CoordinationMode::kWaiting:
-      return "waiting";
-    case ais::CoordinationMode::kCoordinating:
-      return "coordinating";
-    case ais::CoordinationMode::kPredicting:
-      return "coasting";  // MODE_PREDICTING
-    case ais::CoordinationMode::kSafe:
-      return "safe";
-    case ais::CoordinationMode::kReentering:
-      return "rejoining";  // MODE_REENTERING
-    case ais::CoordinationMode::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
-
-std::string_view scheme_name(ais::Scheme scheme) {
-  switch (scheme) {
-    case ais::Scheme::kObserverController:
-      return "observer_controller";
-    case ais::Scheme::kVirtualVehicle:
-      return "virtual_vehicle";
-    case ais::Scheme::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
-
-std::string_view feedback_name(ais::Feedback feedback) {
-  switch (feedback) {
-    case ais::Feedback::kState:
-      return "state";
-    case ais::Feedback::kOutput:
-      return "output";
-    case ais::Feedback::kUnspecified:
-      break;
-  }
-  return "unspecified";
-}
-
 void check(const MonitorConfig& c) {
   if (!ais::is_valid_mmsi(c.leader_mmsi)) {
     throw std::invalid_argument("leader_mmsi = " + std::to_string(c.leader_mmsi) +
@@ -1225,10 +1183,10 @@ std::string render_display(const Snapshot& s, bool ansi) {
   o << ship_line("vessel  ", s.vessel);
   if (s.follower) {
     const ais::CoordinationStatus& f = s.follower->status;
-    o << "follower  " << f.follower_id << " " << mode_name(f.mode) << " " << scheme_name(f.scheme)
-      << "/" << feedback_name(f.feedback) << "  along " << fmt("%.1f", f.along_error_m * kMm)
-      << " mm  across " << fmt("%.1f", f.across_error_m * kMm) << " mm  hdg "
-      << fmt("%.3f", f.heading_error_rad * kDeg) << " deg  report age "
+    o << "follower  " << f.follower_id << " " << ais::coordination_mode_name(f.mode) << " "
+      << ais::scheme_name(f.scheme) << "/" << ais::feedback_name(f.feedback) << "  along "
+      << fmt("%.1f", f.along_error_m * kMm) << " mm  across " << fmt("%.1f", f.across_error_m * kMm)
+      << " mm  hdg " << fmt("%.3f", f.heading_error_rad * kDeg) << " deg  report age "
       << fmt("%.2f", f.report_age_s) << " s  reports " << f.reports_received << "/"
       << f.reports_rejected << "/" << f.reports_lost << " (recv/rej/lost)  deadline missed "
       << f.reports_deadline_missed << "  leader " << (f.leader_alive ? "alive" : "NOT ALIVE")
@@ -1332,9 +1290,9 @@ json offset(const control::ReferenceOffset& o) {
 json follower(const FollowerStatus& fs) {
   const ais::CoordinationStatus& f = fs.status;
   return {{"follower_id", f.follower_id},
-          {"mode", mode_name(f.mode)},
-          {"scheme", scheme_name(f.scheme)},
-          {"feedback", feedback_name(f.feedback)},
+          {"mode", ais::coordination_mode_name(f.mode)},
+          {"scheme", ais::scheme_name(f.scheme)},
+          {"feedback", ais::feedback_name(f.feedback)},
           {"along_error_m", f.along_error_m},
           {"across_error_m", f.across_error_m},
           {"heading_error_rad", f.heading_error_rad},

@@ -586,10 +586,4 @@ std::string to_json_line(const Snapshot& s, LineType type);
 /// console edge). @param ansi highlight the alarms with ANSI colour.
 std::string render_display(const Snapshot& s, bool ansi);
 
-/// "waiting", "coordinating", ... ; "observer_controller", "virtual_vehicle"; "state",
-/// "output"; "unspecified" for 0 (and for values out of range).
-std::string_view mode_name(ais::CoordinationMode mode);
-std::string_view scheme_name(ais::Scheme scheme);
-std::string_view feedback_name(ais::Feedback feedback);
-
 }  // namespace alongside::monitor

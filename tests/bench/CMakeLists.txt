@@ -48,3 +48,18 @@ if(ALONGSIDE_NODE_EXECUTABLE AND DEFINED ALONGSIDE_BROWSER_ENV)
     USES_TERMINAL
     COMMENT "The console under load: 1,000 AIS vessels at 1 Hz, 30 s window")
 endif()
+
+# The recorder under load (issue 8: 20,000 samples/s on one core with no loss;
+# docs/recording.md): the real alongside-record pinned to one core, this process publishing.
+# The CTest run is a 2 s smoke at 2,000 samples/s; the measurement: run alongside_record_bench.
+add_executable(alongside_record_bench record_bench.cc)
+target_link_libraries(alongside_record_bench PRIVATE alongside::dds alongside::dds_runtime
+                      alongside::record)
+target_include_directories(alongside_record_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(alongside_record_bench PRIVATE
+  ALONGSIDE_RECORD_BIN="$<TARGET_FILE:alongside-record>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(alongside_record_bench alongside-record)
+alongside_target_options(alongside_record_bench)
+add_test(NAME record_bench_smoke COMMAND alongside_record_bench --smoke)
+set_tests_properties(record_bench_smoke PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 120)

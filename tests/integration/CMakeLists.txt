@@ -50,7 +50,7 @@ target_compile_definitions(fleet_process_test PRIVATE
   ALONGSIDE_FLEET_BIN="$<TARGET_FILE:alongside-fleet>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(fleet_process_test alongside-fleet alongside-leader alongside-vessel
-  alongside-follower)
+  alongside-follower alongside-record)
 
 # alongside-monitor: the real process on a test-unique domain; the test plays the leader, the
 # vessel and two followers with real DDS writers and reads the JSON Lines status stream.
@@ -103,3 +103,26 @@ target_compile_definitions(monitor_web_test PRIVATE
   ALONGSIDE_MONITOR_BIN="$<TARGET_FILE:alongside-monitor>"
   ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
 add_dependencies(monitor_web_test alongside-monitor)
+
+find_program(ALONGSIDE_NODE node)
+# alongside-record and alongside-replay (issue 8): a deployment run recorded under
+# alongside-fleet, replayed and recorded again, a recorder killed mid-write, the follower's
+# offline re-run on the log, and bad logs. Serial: the kill case measures a recorder under load.
+alongside_add_gtest(record_replay_test
+  SOURCES record_replay_test.cc
+  LIBS alongside::record alongside::mcap nlohmann_json::nlohmann_json
+  LABELS integration
+  RESOURCE_LOCK alongside_whole_fleet
+  RUN_SERIAL)
+target_compile_definitions(record_replay_test PRIVATE
+  ALONGSIDE_FLEET_BIN="$<TARGET_FILE:alongside-fleet>"
+  ALONGSIDE_RECORD_BIN="$<TARGET_FILE:alongside-record>"
+  ALONGSIDE_REPLAY_BIN="$<TARGET_FILE:alongside-replay>"
+  ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
+  ALONGSIDE_NODE="${ALONGSIDE_NODE}"
+  # tests/interop/mcap installs it (npm ci of @mcap/core, protobufjs, fzstd) into the build tree.
+  ALONGSIDE_CHECK_MCAP_SCRIPT="${CMAKE_BINARY_DIR}/tests/interop/mcap/npm/check_mcap.mjs"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(record_replay_test alongside-fleet alongside-leader alongside-vessel
+  alongside-follower alongside-record alongside-replay)
+# (tests/CMakeLists.txt adds the dependency on the Node packages once tests/interop exists.)

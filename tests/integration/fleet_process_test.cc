@@ -261,6 +261,9 @@ TEST(FleetProcess, BadDeploymentsExitOneNamingFileLineAndField) {
       {"bad_scenario",
        profiles + "process { name: \"leader\" kind: LEADER config: \"t9.9\" }\n",
        {"{file}:2: process[0].config: neither a builtin scenario"}},
+      {"recorder_scenario",
+       profiles + "process { name: \"recorder\" kind: RECORDER config: \"t3.3\" }\n",
+       {"{file}:2: process[0].config: a record process takes no scenario"}},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.name);

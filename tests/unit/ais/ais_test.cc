@@ -373,7 +373,7 @@ TEST(AisStaticTest, HullGeometryFromAntennaOffsets) {
 // ---- Link messages (SI) -----------------------------------------------------------------------
 
 TEST(AisLinkValidateTest, ThrustSetpointStatus) {
-  ThrustCommand c{257'000'002, 1, 7, 1'000, 200'000'000, 900, 10.0, -2.0, 0.5};
+  ThrustCommand c{257'000'002, 1, 7, 1'000, 200'000'000, 900, 0, 0, 10.0, -2.0, 0.5};
   EXPECT_TRUE(validate(c).ok());
   c.leader_report_time_ns = -1;
   EXPECT_EQ(validate(c).error().field, "ThrustCommand.leader_report_time_ns");

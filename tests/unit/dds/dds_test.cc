@@ -107,6 +107,8 @@ ais::ThrustCommand plain_thrust() {
           1'700'000'000'000'000'002,
           250'000'000,
           1'699'999'999'900'000'001,
+          1'699'999'999'980'000'004,
+          42,
           12.5,
           -3.75,
           0.625};
@@ -257,6 +259,8 @@ TEST(DdsRoundTripTest, ThrustCommand) {
   const ThrustCommand msg = to_dds(plain);
   EXPECT_EQ(msg.force_y_n(), -3.75);
   EXPECT_EQ(msg.valid_for_ns(), 250'000'000);
+  EXPECT_EQ(msg.own_state_time_ns(), 1'699'999'999'980'000'004);
+  EXPECT_EQ(msg.setpoints_taken(), 42U);
   const ThrustCommand out = cdr_round_trip<ThrustCommandPubSubType>(msg);
   EXPECT_EQ(out, msg);
   EXPECT_EQ(to_plain(out), plain);

@@ -1,0 +1,2 @@
+# Interoperability checks against independent implementations (issue 8).
+add_subdirectory(mcap)
