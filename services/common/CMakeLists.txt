@@ -14,3 +14,9 @@ add_library(alongside::service_ship ALIAS alongside_service_ship)
 target_include_directories(alongside_service_ship PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(alongside_service_ship PUBLIC alongside::model alongside::ais)
 alongside_target_options(alongside_service_ship)
+
+# alongside::gnuplot: runs gnuplot on a script (alongside-sim's and alongside-report's figures).
+add_library(alongside_gnuplot gnuplot.cc)
+add_library(alongside::gnuplot ALIAS alongside_gnuplot)
+target_include_directories(alongside_gnuplot PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+alongside_target_options(alongside_gnuplot)

@@ -6,7 +6,7 @@ add_library(alongside_report_core report_core.cc report_render.cc)
 add_library(alongside::report_core ALIAS alongside_report_core)
 target_include_directories(alongside_report_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(alongside_report_core PUBLIC alongside::ais
-                                            PRIVATE nlohmann_json::nlohmann_json)
+                                            PRIVATE alongside::gnuplot nlohmann_json::nlohmann_json)
 alongside_target_options(alongside_report_core)
 
 # alongside-report: reads a log with record::read_voyage (MCAP through alongside::mcap) and writes

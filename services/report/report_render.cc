@@ -2,18 +2,12 @@
 //
 // The figures are drawn by gnuplot (Debian's gnuplot-nox, as alongside-sim's figures) from
 // whitespace-separated data files written beside the script, so that report.gp can be rerun.
-// The runner is a small posix_spawnp + waitpid, like services/sim/plot.cc's (that one lives in
-// the alongside-sim executable, not in a library this tool could link).
+// gnuplot runs through service::run_gnuplot (services/common/gnuplot.h), as alongside-sim's.
 
 #include "services/report/report_render.h"
 
-#include <spawn.h>
-#include <sys/types.h>
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,9 +17,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
-#include <system_error>
 
-extern char** environ;
+#include "services/common/gnuplot.h"
 
 namespace alongside::report {
 namespace {
@@ -209,40 +202,6 @@ std::string gp_num(double v) {
   std::string s = buf.data();
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
-}
-
-void run_gnuplot(const fs::path& dir, const std::string& script_name) {
-  const std::string command = "gnuplot -d " + script_name + " (in " + dir.string() + ")";
-  std::vector<std::string> args = {"gnuplot", "-d", script_name};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  // The script names its files relative to its directory: run gnuplot there.
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    throw std::runtime_error("cannot run `" + command +
-                             "`: " + std::generic_category().message(rc) +
-                             (rc == ENOENT ? " (is gnuplot installed and on PATH?)" : ""));
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      throw std::runtime_error("waiting for `" + command +
-                               "` failed: " + std::generic_category().message(errno));
-    }
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-  if (WIFEXITED(status)) {
-    throw std::runtime_error("`" + command + "` failed with exit status " +
-                             std::to_string(WEXITSTATUS(status)));
-  }
-  throw std::runtime_error("`" + command + "` ended abnormally (wait status " +
-                           std::to_string(status) + ")");
 }
 
 void write_file(const fs::path& p, const std::string& text) {
@@ -616,7 +575,8 @@ std::vector<PlotFigure> render_plots(const Report& rep, const std::string& dir_a
     }
   }
   write_file(dir / "report.gp", c.os.str());
-  run_gnuplot(dir, "report.gp");
+  // The script names its files relative to its directory: gnuplot runs there.
+  service::run_gnuplot("report.gp", dir);
   for (const PlotFigure& f : c.figures) {
     for (const std::string& file : f.files) {
       if (!fs::is_regular_file(file, ec) || fs::file_size(file, ec) == 0 || ec) {

@@ -18,15 +18,9 @@
 
 #include "services/sim/plot.h"
 
-#include <spawn.h>
-#include <sys/types.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -35,11 +29,10 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <system_error>
 #include <utility>
 #include <vector>
 
-extern char** environ;
+#include "services/common/gnuplot.h"
 
 namespace alongside::sim {
 namespace {
@@ -424,43 +417,6 @@ std::string single_run_script(const fs::path& csv, const fs::path& out_dir,
   return os.str();
 }
 
-// Runs `gnuplot -d <script>` (-d: default settings, no ~/.gnuplot) and waits for it; stdout and
-// stderr are inherited.
-void run_gnuplot(const fs::path& script) {
-  std::vector<std::string> args = {"gnuplot", "-d", script.string()};
-  const std::string command = "gnuplot -d " + script.string();
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) {
-    throw std::runtime_error("cannot run `" + command +
-                             "`: " + std::generic_category().message(rc) +
-                             (rc == ENOENT ? " (is gnuplot installed and on PATH?)" : ""));
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      throw std::runtime_error("waiting for `" + command +
-                               "` failed: " + std::generic_category().message(errno));
-    }
-  }
-  if (WIFEXITED(status)) {
-    const int code = WEXITSTATUS(status);
-    if (code == 0) return;
-    throw std::runtime_error("`" + command + "` failed with exit status " + std::to_string(code) +
-                             (code == 127 ? " (gnuplot not found?)" : ""));
-  }
-  if (WIFSIGNALED(status)) {
-    throw std::runtime_error("`" + command + "` was killed by signal " +
-                             std::to_string(WTERMSIG(status)));
-  }
-  throw std::runtime_error("`" + command + "` ended abnormally (wait status " +
-                           std::to_string(status) + ")");
-}
-
 // Writes `text` as <out_dir>/<script_name>, runs it and checks that it wrote
 // <out_dir>/<stem>.<format> for every stem and format. @return those files.
 std::vector<std::string> write_and_run_script(const std::string& out_dir,
@@ -486,7 +442,7 @@ std::vector<std::string> write_and_run_script(const std::string& out_dir,
     if (!out) throw std::runtime_error(std::string(caller) + ": cannot write " + script.string());
   }
 
-  run_gnuplot(script);
+  service::run_gnuplot(script);
 
   for (const std::string& file : outputs) {
     std::error_code ec;
