@@ -40,6 +40,20 @@ function(alongside_target_options target)
   endif()
 endfunction()
 
+# The development PKI (issue 9, docs/security.md): a CA, a governance and the default fleet's
+# identities, made by deploy/security/make-pki.sh dev-fleet into the build tree, so that the
+# default deployment and deploy/demo.sh run secured out of the box. For development only: its
+# CA key sits beside it; a real fleet makes its own PKI (docs/security.md).
+set(ALONGSIDE_DEV_PKI_DIR "${CMAKE_BINARY_DIR}/security/dev-pki")
+add_custom_command(
+  OUTPUT "${ALONGSIDE_DEV_PKI_DIR}/identity_ca.pem"
+  COMMAND "${CMAKE_COMMAND}" -E rm -rf "${ALONGSIDE_DEV_PKI_DIR}"
+  COMMAND "${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh" dev-fleet "${ALONGSIDE_DEV_PKI_DIR}"
+  DEPENDS "${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh"
+  COMMENT "Making the development PKI in ${ALONGSIDE_DEV_PKI_DIR}"
+  VERBATIM)
+add_custom_target(alongside_dev_pki ALL DEPENDS "${ALONGSIDE_DEV_PKI_DIR}/identity_ca.pem")
+
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)

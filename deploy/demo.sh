@@ -2,7 +2,8 @@
 # The main job on the embedded default scenarios: installs what is missing, builds, then
 #  1. runs scenario t5.1 (thesis Table 5.1) closed loop in-process and prints the summary and
 #     where the figures are (the offline twin), and
-#  2. starts the default UNREP deployment, deploy/fleets/unrep.pbtxt: alongside-leader (main
+#  2. starts the default UNREP deployment, deploy/fleets/unrep.pbtxt, secured with DDS Security
+#     (the build's development PKI, docs/security.md): alongside-leader (main
 #     ship on the sine track), alongside-vessel (supply vessel 1 m abeam to starboard),
 #     alongside-follower (observer-controller, output feedback: scenario t3.3) and
 #     alongside-monitor (its live summary on this terminal) on Fast DDS, ten times faster than
@@ -34,6 +35,9 @@ echo "figures:     $out/plots/ (xy, errors, estimation, thrust; .png and .svg)"
 echo
 
 echo "== the fleet on Fast DDS: deploy/fleets/unrep.pbtxt (t3.3, time scale 10, 300 s) =="
+# Secured (issue 9, docs/security.md): every process authenticates with the build's development
+# PKI (made by deploy/security/make-pki.sh at build time) and the fleet's signed permissions.
+echo "DDS Security: on (development PKI $build/security/dev-pki; docs/security.md)"
 # The fleet console (issue 6, docs/console.md): alongside-monitor serves it on
 # http://127.0.0.1:8080/ (ALONGSIDE_DEMO_HTTP_PORT) while the fleet runs; a fresh operator
 # token for this run, through the environment (never on a command line).

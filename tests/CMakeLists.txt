@@ -2,26 +2,31 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # alongside_add_gtest(<name> SOURCES ... LIBS ... [LABELS label] [RESOURCE_LOCK lock]
-# [RUN_SERIAL]): one GoogleTest executable registered with CTest, test by test. Tests sharing a
+# [RUN_SERIAL] [SECURE]): one GoogleTest executable registered with CTest, test by test. Tests sharing a
 # RESOURCE_LOCK never run at the same time; a RUN_SERIAL test runs with no other test beside it
 # (the whole-fleet tests: four processes at time scale 10 on two cores, where a unit test
 # binary on the other core delayed a report or command enough to double the formation's peak
 # error). One label: a list would be split by gtest_discover_tests' PROPERTIES.
 function(alongside_add_gtest name)
-  cmake_parse_arguments(ARG "RUN_SERIAL" "RESOURCE_LOCK" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL;SECURE" "RESOURCE_LOCK" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   alongside_target_options(${name})
-  if(ARG_RESOURCE_LOCK AND ARG_RUN_SERIAL)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
-      RESOURCE_LOCK ${ARG_RESOURCE_LOCK} RUN_SERIAL TRUE)
-  elseif(ARG_RESOURCE_LOCK)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
-      RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  # DDS Security (issue 9) is on by default in every fleet process; the tests that are not about
+  # security run the processes they start insecure, explicitly, through ALONGSIDE_INSECURE=1
+  # (docs/security.md). SECURE tests make their own PKIs and get no such variable.
+  set(props LABELS "${ARG_LABELS}")
+  if(NOT ARG_SECURE)
+    list(APPEND props ENVIRONMENT "ALONGSIDE_INSECURE=1")
   endif()
+  if(ARG_RESOURCE_LOCK)
+    list(APPEND props RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
+  if(ARG_RUN_SERIAL)
+    list(APPEND props RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
 add_subdirectory(unit)
@@ -29,6 +34,8 @@ add_subdirectory(scenario)
 add_subdirectory(integration)
 add_subdirectory(fault)
 add_subdirectory(browser)
+# DDS Security with real participants (issue 9, docs/security.md).
+add_subdirectory(security)
 # Independent readers of what Alongside writes (issue 8: MCAP with @mcap/core in Node).
 add_subdirectory(interop)
 # record_replay_test runs tests/interop's Node checker on a recorded fleet log.

@@ -16,7 +16,7 @@ add_library(alongside_dds_runtime
 )
 add_library(alongside::dds_runtime ALIAS alongside_dds_runtime)
 target_include_directories(alongside_dds_runtime PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(alongside_dds_runtime PUBLIC alongside::dds_types fastrtps)
+target_link_libraries(alongside_dds_runtime PUBLIC alongside::dds_types fastrtps PRIVATE alongside::security)
 alongside_target_options(alongside_dds_runtime)
 
 # alongside::scaled_clock: the shared (optionally faster than wall) scenario clock,

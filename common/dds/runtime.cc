@@ -15,11 +15,13 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <string>
 #include <system_error>
 #include <utility>
 
 #include "common/dds/fault_profile.h"
+#include "common/security/identity.h"
 
 namespace alongside::dds {
 
@@ -72,7 +74,48 @@ std::chrono::steady_clock::time_point fault_epoch(std::int64_t epoch_unix_ns) {
   return steady_now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(since_epoch);
 }
 
+/// The DDS Security properties of a checked identity (Fast DDS's builtin plugins).
+void add_security_properties(fdds::DomainParticipantQos& qos,
+                             const security::IdentityFiles& files) {
+  auto& props = qos.properties().properties();
+  const auto add = [&props](const std::string& name, const std::string& value) {
+    props.emplace_back(name, value);
+  };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  add("dds.sec.auth.plugin", "builtin.PKI-DH");
+  add(auth + "identity_ca", "file://" + files.identity_ca);
+  add(auth + "identity_certificate", "file://" + files.certificate);
+  add(auth + "private_key", "file://" + files.private_key);
+  if (!files.crl.empty()) add(auth + "identity_crl", "file://" + files.crl);
+  if (std::getenv("SEC_DEBUG_AUTH_ONLY")) return;
+  add("dds.sec.access.plugin", "builtin.Access-Permissions");
+  add(access + "permissions_ca", "file://" + files.permissions_ca);
+  add(access + "governance", "file://" + files.governance);
+  add(access + "permissions", "file://" + files.permissions);
+  add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 }  // namespace
+
+SampleOrigin sample_origin(const fdds::SampleInfo& info) {
+  SampleOrigin origin;
+  std::ostringstream guid;
+  guid << info.sample_identity.writer_guid();
+  origin.writer_guid = guid.str();
+  origin.source_timestamp_ns = info.source_timestamp.to_ns();
+  origin.reception_timestamp_ns = info.reception_timestamp.to_ns();
+  return origin;
+}
+
+bool insecure_from_environment() {
+  const char* env = std::getenv("ALONGSIDE_INSECURE");
+  if (env == nullptr) return false;
+  const std::string v(env);
+  return v == "1" || v == "true" || v == "yes" || v == "on";
+}
+
+std::string ship_partition(std::uint32_t mmsi) { return "mmsi." + std::to_string(mmsi); }
 
 std::string resolve_fault_profile(const ParticipantOptions& options) {
   if (!options.fault_profile.empty()) return options.fault_profile;
@@ -109,25 +152,105 @@ class ParticipantCore {
       throw DdsError("no participant profile '" + options.profile + "' in '" + profiles_file_ +
                      "'");
     }
+    configure_security(options, qos);
     fault_profile_ = resolve_fault_profile(options);
-    if (fault_profile_.empty()) {
+    if (fault_profile_.empty() && security_.certificate.empty()) {
       participant_ = factory->create_participant_with_profile(
           static_cast<fdds::DomainId_t>(domain_id_), options.profile);
+    } else if (fault_profile_.empty()) {
+      participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos);
     } else {
       create_faulty_participant(qos);
     }
     if (participant_ == nullptr) {
+      if (!security_.certificate.empty()) {
+        throw DdsError("Fast DDS refused the security configuration of identity '" +
+                       options.identity + "' in '" + options.security_dir + "' (profile '" +
+                       options.profile + "', domain " + std::to_string(domain_id_) +
+                       "): see the Security error above");
+      }
       throw DdsError("cannot create DDS participant from profile '" + options.profile +
                      "' on domain " + std::to_string(domain_id_));
     }
-    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    if (publisher_ == nullptr || subscriber_ == nullptr) {
+    if (publisher({}) == nullptr || subscriber({}) == nullptr) {
       teardown();
       throw DdsError("cannot create DDS publisher/subscriber on domain " +
                      std::to_string(domain_id_));
     }
   }
+
+  /// Checks the identity's files and adds the security properties to qos; or, insecure, says
+  /// so loudly. Throws DdsError when neither or both are asked for.
+  void configure_security(const ParticipantOptions& options, fdds::DomainParticipantQos& qos) {
+    if (options.insecure && !options.security_dir.empty()) {
+      throw DdsError("DDS Security: both insecure mode and security directory '" +
+                     options.security_dir + "' given; choose one");
+    }
+    if (options.insecure) return;
+    // As the processes' --insecure flag: ALONGSIDE_INSECURE=1 when no security_dir is given
+    // (how CTest runs the tests that are not about security; docs/security.md).
+    if (options.security_dir.empty() && insecure_from_environment()) return;
+    if (options.security_dir.empty()) {
+      throw DdsError(
+          "DDS Security: no security directory given (--security-dir DIR, made by "
+          "deploy/security/make-pki.sh) and insecure mode not asked for (--insecure)");
+    }
+    if (options.identity.empty()) {
+      throw DdsError("DDS Security: no identity given for security directory '" +
+                     options.security_dir + "' (--identity NAME, identities/NAME/ in it)");
+    }
+    try {
+      security_ = security::check_identity(options.security_dir, options.identity);
+    } catch (const security::SecurityError& e) {
+      throw DdsError(std::string("DDS Security: ") + e.what());
+    }
+    add_security_properties(qos, security_);
+    identity_ = options.identity;
+    spdlog::info(
+        "dds security on: identity={} role={} subject=\"{}\" dir={} certificate valid until {}",
+        identity_, security_.role, security_.subject, options.security_dir,
+        security_.not_after_utc);
+  }
+
+  /// The Publisher of these partitions (one per distinct set), created on first use.
+  fdds::Publisher* publisher(const Partitions& partitions) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = publishers_.find(partitions.names);
+    if (it != publishers_.end()) return it->second;
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    for (const std::string& name : partitions.names) qos.partition().push_back(name.c_str());
+    fdds::Publisher* p = participant_->create_publisher(qos);
+    if (p == nullptr) {
+      throw DdsError("cannot create DDS publisher for partitions '" + joined(partitions) + "'");
+    }
+    publishers_.emplace(partitions.names, p);
+    return p;
+  }
+
+  /// The Subscriber of these partitions, as publisher().
+  fdds::Subscriber* subscriber(const Partitions& partitions) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = subscribers_.find(partitions.names);
+    if (it != subscribers_.end()) return it->second;
+    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    for (const std::string& name : partitions.names) qos.partition().push_back(name.c_str());
+    fdds::Subscriber* s = participant_->create_subscriber(qos);
+    if (s == nullptr) {
+      throw DdsError("cannot create DDS subscriber for partitions '" + joined(partitions) + "'");
+    }
+    subscribers_.emplace(partitions.names, s);
+    return s;
+  }
+
+  static std::string joined(const Partitions& partitions) {
+    std::string out;
+    for (const std::string& name : partitions.names) out += (out.empty() ? "" : ",") + name;
+    return out.empty() ? "(default)" : out;
+  }
+
+  bool secure() const { return !security_.certificate.empty(); }
+  const std::string& identity() const { return identity_; }
+  const std::string& role() const { return security_.role; }
 
   ~ParticipantCore() { teardown(); }
 
@@ -195,8 +318,10 @@ class ParticipantCore {
   }
 
   fdds::DataWriter* create_writer(const std::string& topic_name, const std::string& type_name,
-                                  const std::string& profile, fdds::DataWriterListener* listener) {
+                                  const std::string& profile, const Partitions& partitions,
+                                  fdds::DataWriterListener* listener) {
     fdds::Topic* t = topic(topic_name, type_name);
+    fdds::Publisher* publisher_ = publisher(partitions);
     fdds::DataWriterQos qos;
     if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_writer profile '" + profile + "' in '" + profiles_file_ + "'");
@@ -210,7 +335,8 @@ class ParticipantCore {
     }
     if (w == nullptr) {
       throw DdsError("cannot create DDS writer on topic '" + topic_name + "' from profile '" +
-                     profile + "'");
+                     profile + "' in partitions '" + joined(partitions) + "'" +
+                     (secure() ? " (identity '" + identity_ + "' may not publish there?)" : ""));
     }
     if (injector_ != nullptr)
       injector_->register_endpoint(entity_id_value(w->guid().entityId.value), topic_name);
@@ -218,8 +344,10 @@ class ParticipantCore {
   }
 
   fdds::DataReader* create_reader(const std::string& topic_name, const std::string& type_name,
-                                  const std::string& profile, fdds::DataReaderListener* listener) {
+                                  const std::string& profile, const Partitions& partitions,
+                                  fdds::DataReaderListener* listener) {
     fdds::Topic* t = topic(topic_name, type_name);
+    fdds::Subscriber* subscriber_ = subscriber(partitions);
     fdds::DataReaderQos qos;
     if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_reader profile '" + profile + "' in '" + profiles_file_ + "'");
@@ -233,7 +361,8 @@ class ParticipantCore {
     }
     if (r == nullptr) {
       throw DdsError("cannot create DDS reader on topic '" + topic_name + "' from profile '" +
-                     profile + "'");
+                     profile + "' in partitions '" + joined(partitions) + "'" +
+                     (secure() ? " (identity '" + identity_ + "' may not subscribe there?)" : ""));
     }
     if (injector_ != nullptr)
       injector_->register_endpoint(entity_id_value(r->guid().entityId.value), topic_name);
@@ -241,10 +370,12 @@ class ParticipantCore {
   }
 
   void delete_writer(fdds::DataWriter* writer) {
-    if (writer != nullptr) publisher_->delete_datawriter(writer);
+    if (writer != nullptr)
+      const_cast<fdds::Publisher*>(writer->get_publisher())->delete_datawriter(writer);
   }
   void delete_reader(fdds::DataReader* reader) {
-    if (reader != nullptr) subscriber_->delete_datareader(reader);
+    if (reader != nullptr)
+      const_cast<fdds::Subscriber*>(reader->get_subscriber())->delete_datareader(reader);
   }
 
   int domain_id() const { return domain_id_; }
@@ -266,9 +397,11 @@ class ParticipantCore {
   std::shared_ptr<FaultInjector> injector_;
   std::mutex mutex_;
   fdds::DomainParticipant* participant_ = nullptr;
-  fdds::Publisher* publisher_ = nullptr;
-  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::vector<std::string>, fdds::Publisher*> publishers_;
+  std::map<std::vector<std::string>, fdds::Subscriber*> subscribers_;
   std::map<std::string, fdds::Topic*> topics_;
+  security::IdentityFiles security_;  ///< certificate empty: insecure
+  std::string identity_;
 };
 
 // ---- StatusWaiter -----------------------------------------------------------------------
@@ -369,9 +502,11 @@ void ReaderListenerBase::on_liveliness_changed(fdds::DataReader* /*reader*/,
 // ---- WriterCore / ReaderCore ------------------------------------------------------------
 
 WriterCore::WriterCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
-                       fdds::TypeSupport type, const std::string& profile)
+                       fdds::TypeSupport type, const std::string& profile,
+                       const Partitions& partitions)
     : participant_(std::move(participant)), topic_(topic) {
-  writer_ = participant_->create_writer(topic, type.get_type_name(), profile, &listener_);
+  writer_ =
+      participant_->create_writer(topic, type.get_type_name(), profile, partitions, &listener_);
 }
 
 WriterCore::~WriterCore() {
@@ -391,9 +526,9 @@ bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
 
 ReaderCore::ReaderCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
                        fdds::TypeSupport type, const std::string& profile,
-                       fdds::DataReaderListener* listener)
+                       const Partitions& partitions, fdds::DataReaderListener* listener)
     : participant_(std::move(participant)), topic_(topic) {
-  reader_ = participant_->create_reader(topic, type.get_type_name(), profile, listener);
+  reader_ = participant_->create_reader(topic, type.get_type_name(), profile, partitions, listener);
 }
 
 ReaderCore::~ReaderCore() {
@@ -415,6 +550,17 @@ int Participant::domain_id() const { return core_->domain_id(); }
 const std::string& Participant::profiles_file() const { return core_->profiles_file(); }
 
 const std::string& Participant::fault_profile() const { return core_->fault_profile(); }
+
+bool Participant::secure() const { return core_->secure(); }
+
+const std::string& Participant::identity() const { return core_->identity(); }
+
+const std::string& Participant::role() const { return core_->role(); }
+
+Partitions Participant::partition(const std::string& name) const {
+  if (!core_->secure()) return {};
+  return Partitions{{name}};
+}
 
 std::optional<FaultCounters> Participant::fault_counters() const {
   if (core_->injector() == nullptr) return std::nullopt;

@@ -42,6 +42,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "common/dds/fault_transport.h"
 
@@ -89,7 +90,46 @@ struct ParticipantOptions {
   /// transport, intra-process delivery is turned off for the whole process, and every Writer
   /// and Reader it creates has data-sharing off (both would bypass the transport).
   std::string fault_profile;
+  /// DDS Security (issue 9, docs/security.md). Exactly one of: `security_dir` (the fleet's PKI,
+  /// deploy/security/make-pki.sh) with `identity` (identities/<identity>/ in it), or
+  /// `insecure` = true. Neither is an error (DdsError): a participant never falls back to
+  /// insecure by itself. With security the files are checked first (security::check_identity:
+  /// a missing file, an expired or not-yet-valid certificate, another CA, a revoked
+  /// certificate or a broken signature throws DdsError naming the file and the problem), then
+  /// Fast DDS's builtin PKI-DH, Access-Permissions and AES-GCM-GMAC plugins are enabled.
+  /// With neither, $ALONGSIDE_INSECURE=1 (or true, yes, on) counts as insecure = true.
+  std::string security_dir;
+  std::string identity;
+  bool insecure = false;
 };
+
+/// $ALONGSIDE_INSECURE is 1, true, yes or on.
+bool insecure_from_environment();
+
+/// DDS partitions of one Writer or Reader (its own Publisher / Subscriber); empty: the default
+/// partition. Under DDS Security the signed permissions say which partitions an identity may
+/// publish or subscribe in: Alongside puts the data of, or for, a ship in ship_partition(mmsi).
+struct Partitions {
+  std::vector<std::string> names;
+};
+
+/// Where a sample came from, for audit logs and per-origin checks: the DataWriter that wrote it.
+/// Under DDS Security that writer's participant has authenticated with a certificate of the
+/// fleet's CA, and its permissions allowed it to publish in the reader's partitions.
+struct SampleOrigin {
+  /// The writer's GUID as Fast DDS prints it ("<participant prefix>|<entity id>", hex).
+  std::string writer_guid;
+  /// The writer's DDS source timestamp and this reader's reception timestamp, ns since the Unix
+  /// epoch (wall clocks of the two hosts).
+  std::int64_t source_timestamp_ns = 0;
+  std::int64_t reception_timestamp_ns = 0;
+};
+
+/// SampleOrigin of a Fast DDS SampleInfo.
+SampleOrigin sample_origin(const eprosima::fastdds::dds::SampleInfo& info);
+
+/// "mmsi.<mmsi>": the partition of a ship's data (reports, state, commands and setpoints for it).
+std::string ship_partition(std::uint32_t mmsi);
 
 /// The fault profile ParticipantOptions selects: fault_profile, else ALONGSIDE_FAULT_PROFILE;
 /// empty: none.
@@ -175,7 +215,8 @@ class ReaderListenerBase : public eprosima::fastdds::dds::DataReaderListener {
 class WriterCore {
  public:
   WriterCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
-             eprosima::fastdds::dds::TypeSupport type, const std::string& profile);
+             eprosima::fastdds::dds::TypeSupport type, const std::string& profile,
+             const Partitions& partitions);
   ~WriterCore();
   WriterCore(const WriterCore&) = delete;
   WriterCore& operator=(const WriterCore&) = delete;
@@ -199,7 +240,7 @@ class ReaderCore {
  public:
   ReaderCore(std::shared_ptr<ParticipantCore> participant, const std::string& topic,
              eprosima::fastdds::dds::TypeSupport type, const std::string& profile,
-             eprosima::fastdds::dds::DataReaderListener* listener);
+             const Partitions& partitions, eprosima::fastdds::dds::DataReaderListener* listener);
   ~ReaderCore();
   ReaderCore(const ReaderCore&) = delete;
   ReaderCore& operator=(const ReaderCore&) = delete;
@@ -231,6 +272,15 @@ class Participant {
   const std::string& profiles_file() const;
   /// The active fault profile file; empty if none.
   const std::string& fault_profile() const;
+  /// True when DDS Security is on (ParticipantOptions::security_dir).
+  bool secure() const;
+  /// The identity the participant authenticated as ("" when insecure).
+  const std::string& identity() const;
+  /// The identity's role (identities/<identity>/role, e.g. "operator"; "" when insecure).
+  const std::string& role() const;
+  /// Partitions{name} when secure, else the default partition: insecure fleets (labs, tests,
+  /// older builds) keep to the default partition, where every endpoint meets every other.
+  Partitions partition(const std::string& name) const;
   /// What the fault transport did so far (datagrams, by direction and class); nullopt when no
   /// fault profile is active. Safe from any thread; a process may log it at exit.
   std::optional<FaultCounters> fault_counters() const;
@@ -258,8 +308,10 @@ class Participant {
 template <typename T, typename PubSubType>
 class Writer {
  public:
-  Writer(Participant& participant, const std::string& topic, const std::string& profile)
-      : core_(participant.core(), topic, participant.register_type<PubSubType>(), profile) {}
+  Writer(Participant& participant, const std::string& topic, const std::string& profile,
+         const Partitions& partitions = {})
+      : core_(participant.core(), topic, participant.register_type<PubSubType>(), profile,
+              partitions) {}
 
   /// Publishes one sample; false if Fast DDS refused it (a reliable writer whose history is
   /// full past its blocking time, say).
@@ -296,22 +348,39 @@ template <typename T, typename PubSubType>
 class Reader {
  public:
   using Callback = std::function<void(const T&)>;
+  /// A callback that is also told where the sample came from.
+  using OriginCallback = std::function<void(const T&, const SampleOrigin&)>;
 
   /// Queue mode: keeps up to queue_capacity samples (at least 1); when full the oldest is
   /// dropped and counted in stats().queue_dropped.
   Reader(Participant& participant, const std::string& topic, const std::string& profile,
          std::size_t queue_capacity = 64)
+      : Reader(participant, topic, profile, Partitions{}, queue_capacity) {}
+  /// Queue mode in `partitions`.
+  Reader(Participant& participant, const std::string& topic, const std::string& profile,
+         const Partitions& partitions, std::size_t queue_capacity = 64)
       : listener_(status_, queue_capacity == 0 ? 1 : queue_capacity, nullptr),
         core_(participant.core(), topic, participant.register_type<PubSubType>(), profile,
-              &listener_) {}
+              partitions, &listener_) {}
 
   /// Callback mode: callback(sample) runs on the Fast DDS listener thread for each valid
   /// sample; an exception it throws is caught and counted in stats().listener_errors.
   Reader(Participant& participant, const std::string& topic, const std::string& profile,
          Callback callback)
+      : Reader(participant, topic, profile, Partitions{}, std::move(callback)) {}
+  /// Callback mode in `partitions`.
+  Reader(Participant& participant, const std::string& topic, const std::string& profile,
+         const Partitions& partitions, Callback callback)
       : listener_(status_, 1, std::move(callback)),
         core_(participant.core(), topic, participant.register_type<PubSubType>(), profile,
-              &listener_) {}
+              partitions, &listener_) {}
+
+  /// Callback mode with the sample's origin, in `partitions`.
+  Reader(Participant& participant, const std::string& topic, const std::string& profile,
+         const Partitions& partitions, OriginCallback callback)
+      : listener_(status_, 1, nullptr, std::move(callback)),
+        core_(participant.core(), topic, participant.register_type<PubSubType>(), profile,
+              partitions, &listener_) {}
 
   /// Removes and returns the oldest queued sample, waiting up to timeout for one; nullopt if
   /// none came (or in callback mode).
@@ -340,8 +409,12 @@ class Reader {
   /// Takes samples into the queue or hands them to the callback.
   class Listener final : public detail::ReaderListenerBase {
    public:
-    Listener(detail::StatusWaiter& status, std::size_t capacity, Callback callback)
-        : ReaderListenerBase(status), capacity_(capacity), callback_(std::move(callback)) {}
+    Listener(detail::StatusWaiter& status, std::size_t capacity, Callback callback,
+             OriginCallback origin_callback = nullptr)
+        : ReaderListenerBase(status),
+          capacity_(capacity),
+          callback_(std::move(callback)),
+          origin_callback_(std::move(origin_callback)) {}
 
     std::optional<T> pop(std::chrono::milliseconds timeout) {
       std::unique_lock<std::mutex> lock(mutex_);
@@ -367,6 +440,10 @@ class Reader {
              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;  // disposed / unregistered instance notifications
         ++taken;
+        if (origin_callback_) {
+          origin_callback_(sample, sample_origin(info));
+          continue;
+        }
         if (callback_) {
           callback_(sample);
           continue;
@@ -387,6 +464,7 @@ class Reader {
    private:
     const std::size_t capacity_;
     const Callback callback_;
+    const OriginCallback origin_callback_;
     std::mutex mutex_;
     std::condition_variable ready_;
     std::deque<T> queue_;

@@ -217,6 +217,7 @@ int run_gateway(int argc, char** argv) {
       "(own ship AIVDO) over UDP, TCP (chart plotters such as OpenCPN connect as clients) or a "
       "file. docs/ais_gateway.md."};
   service::FleetOptions fleet;
+  fleet.identity = "ais";
   std::vector<std::string> input_args, output_args, allow_args, deny_args;
   std::string replay = "recorded";
   double replay_interval_s = 1.0;
@@ -496,13 +497,17 @@ int run_gateway(int argc, char** argv) {
     try {
       participant.emplace(dds_start->options);
       if (!inputs.empty()) {
-        position_out.emplace(*participant, service::topics::kPositionReport, "ais_traffic_writer");
+        // Secure: the "ais" partition (radio reports are unauthenticated; never a fleet
+        // ship's partition).
+        const dds::Partitions part = participant->partition("ais");
+        position_out.emplace(*participant, service::topics::kPositionReport, "ais_traffic_writer",
+                             part);
         static_out.emplace(*participant, service::topics::kStaticVoyageData,
-                           "static_voyage_data_writer");
+                           "static_voyage_data_writer", part);
       }
       if (!outputs.empty()) {
         position_in.emplace(*participant, service::topics::kPositionReport,
-                            "fleet_position_report_reader",
+                            "fleet_position_report_reader", participant->partition("*"),
                             PositionReader::Callback([&inbox](const dds::PositionReport& m) {
                               {
                                 std::lock_guard<std::mutex> lock(inbox.mutex);
@@ -515,7 +520,7 @@ int run_gateway(int argc, char** argv) {
                               inbox.wake();
                             }));
         static_in.emplace(*participant, service::topics::kStaticVoyageData,
-                          "static_voyage_data_reader",
+                          "static_voyage_data_reader", participant->partition("*"),
                           StaticReader::Callback([&inbox](const dds::StaticVoyageData& m) {
                             {
                               std::lock_guard<std::mutex> lock(inbox.mutex);
@@ -529,6 +534,7 @@ int run_gateway(int argc, char** argv) {
                           }));
         if (own_mmsi) {
           own_in.emplace(*participant, service::topics::kOwnShipState, "own_ship_state_reader",
+                         participant->partition(dds::ship_partition(*own_mmsi)),
                          OwnStateReader::Callback([&inbox](const dds::OwnShipState& m) {
                            {
                              std::lock_guard<std::mutex> lock(inbox.mutex);

@@ -1,10 +1,11 @@
 # alongside::service_common: the edge every fleet process shares (exit codes, topics, defaults,
 # CLI validators, logging, signal handling).
-add_library(alongside_service_common fleet.cc)
+add_library(alongside_service_common fleet.cc audit.cc)
 add_library(alongside::service_common ALIAS alongside_service_common)
 target_include_directories(alongside_service_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(alongside_service_common PUBLIC alongside::scaled_clock alongside::sim
-                                                      alongside::config CLI11::CLI11 spdlog::spdlog)
+                                                      alongside::config CLI11::CLI11 spdlog::spdlog
+                                               PRIVATE nlohmann_json::nlohmann_json)
 alongside_target_options(alongside_service_common)
 
 # alongside::service_ship: a simulated ship's AIS position fix and static data (DDS-free, no

@@ -27,6 +27,10 @@ inline std::optional<DdsSetup> dds_setup(const FleetOptions& fleet,
   s.options.profiles_file = fleet.profiles;
   s.options.fallback_profiles_file = fallback_profiles_file;
   s.options.fault_profile = fleet.fault_profile;
+  s.options.security_dir = fleet.security_dir;
+  s.options.identity = fleet.identity;
+  s.options.insecure = fleet.insecure;
+  log_security_mode(fleet);
   try {
     s.profiles_file = dds::resolve_profiles_file(s.options);
   } catch (const dds::DdsError& e) {

@@ -79,6 +79,33 @@ void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& defaul
                  "Fault-injection profile (.pbtxt, docs/fault_injection.md) for this process's "
                  "DDS participant (default: $ALONGSIDE_FAULT_PROFILE, else none)")
       ->check(CLI::ExistingFile);
+  add_security_options(app, o);
+}
+
+void add_security_options(CLI::App& app, FleetOptions& o) {
+  app.add_option("--security-dir", o.security_dir,
+                 "DDS Security: the fleet's PKI directory (deploy/security/make-pki.sh; "
+                 "docs/security.md) with identity_ca.pem, permissions_ca.pem, governance.p7s "
+                 "and identities/<identity>/ (default: $ALONGSIDE_SECURITY_DIR)")
+      ->envname("ALONGSIDE_SECURITY_DIR");
+  app.add_option("--identity", o.identity,
+                 "DDS Security: this process's identity, identities/<identity>/ in the "
+                 "security directory ($ALONGSIDE_IDENTITY)")
+      ->envname("ALONGSIDE_IDENTITY")
+      ->capture_default_str();
+  app.add_flag("--insecure", o.insecure,
+               "Run WITHOUT DDS Security (no authentication, access control or encryption: "
+               "anyone on the network can read, pose as a ship or command one); only for labs "
+               "and tests, shown in red on the console ($ALONGSIDE_INSECURE=1)")
+      ->envname("ALONGSIDE_INSECURE");
+}
+
+void log_security_mode(const FleetOptions& o) {
+  if (o.insecure && o.security_dir.empty()) {  // both: the DDS start refuses it
+    spdlog::warn(
+        "dds security OFF (--insecure or ALONGSIDE_INSECURE=1): no authentication, access "
+        "control or encryption on this participant");
+  }
 }
 
 std::int64_t fleet_epoch_unix_ns(const FleetOptions& o) {

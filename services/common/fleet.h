@@ -53,12 +53,28 @@ struct FleetOptions {
   std::string log_level = "info";
   /// Fault profile (.pbtxt, docs/fault_injection.md); empty: $ALONGSIDE_FAULT_PROFILE, else none.
   std::string fault_profile;
+  /// DDS Security (issue 9, docs/security.md): the fleet's PKI directory (make-pki.sh) and
+  /// this process's identity in it (identities/<identity>/); or insecure, explicitly. Set
+  /// `identity` to the process's default identity before add_fleet_options().
+  std::string security_dir;
+  std::string identity;
+  bool insecure = false;
 };
 
 /// Registers --domain, --profiles, --time-scale, --duration-s, --epoch-unix-ns,
-/// --origin-lat-deg, --origin-lon-deg, --log-level and --fault-profile on `app`, bound to `o`.
+/// --origin-lat-deg, --origin-lon-deg, --log-level, --fault-profile and the security options
+/// (add_security_options) on `app`, bound to `o`.
 /// @param default_profiles_file shown as the fallback of --profiles.
 void add_fleet_options(CLI::App& app, FleetOptions& o, const std::string& default_profiles_file);
+
+/// Registers --security-dir (env ALONGSIDE_SECURITY_DIR), --identity (ALONGSIDE_IDENTITY,
+/// default o.identity) and --insecure (ALONGSIDE_INSECURE=1) on `app`, bound to `o`. One of
+/// --security-dir and --insecure is needed; the DDS start refuses neither and both.
+void add_security_options(CLI::App& app, FleetOptions& o);
+
+/// Logs the security mode at start: "dds security: on identity=..." at info, or
+/// "dds security OFF (--insecure)..." at warn, so an insecure process is never quiet about it.
+void log_security_mode(const FleetOptions& o);
 
 /// For processes alongside-fleet starts as kind OTHER (traffic, the AIS gateway), which get the
 /// shared clock and domain in the environment: --domain, --profiles, --time-scale, --duration-s

@@ -40,6 +40,8 @@ target_link_libraries(alongside-fleet PRIVATE
 # Profiles file given to every process when the deployment names none and
 # FASTDDS_DEFAULT_PROFILES_FILE is unset (as for the other fleet processes).
 target_compile_definitions(alongside-fleet PRIVATE
-  ALONGSIDE_DEFAULT_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+  ALONGSIDE_DEFAULT_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml"
+  ALONGSIDE_DEV_PKI_DIR="${ALONGSIDE_DEV_PKI_DIR}")
 alongside_target_options(alongside-fleet)
+add_dependencies(alongside-fleet alongside_dev_pki)
 install(TARGETS alongside-fleet RUNTIME DESTINATION bin)

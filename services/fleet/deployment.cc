@@ -29,9 +29,18 @@ constexpr int kMaxDomain = 232;
 constexpr double kMaxDelayS = 3600.0;
 
 /// Options the launcher sets itself; a process's `args` may not repeat them.
-constexpr const char* kManagedOptions[] = {"--domain",     "--profiles",       "--time-scale",
-                                           "--duration-s", "--epoch-unix-ns",  "--log-level",
-                                           "--config",     "--origin-lat-deg", "--origin-lon-deg"};
+constexpr const char* kManagedOptions[] = {"--domain",       "--profiles",       "--time-scale",
+                                           "--duration-s",   "--epoch-unix-ns",  "--log-level",
+                                           "--config",       "--origin-lat-deg", "--origin-lon-deg",
+                                           "--security-dir", "--identity",       "--insecure"};
+
+/// $ALONGSIDE_INSECURE as a flag: 1, true, yes or on.
+bool insecure_from_environment() {
+  const char* env = std::getenv("ALONGSIDE_INSECURE");
+  if (env == nullptr) return false;
+  const std::string v(env);
+  return v == "1" || v == "true" || v == "yes" || v == "on";
+}
 
 /// Problems found so far, as "<file>:<line>: <field>: <message>".
 class Issues {
@@ -181,6 +190,16 @@ const char* kind_name(ProcessKind kind) {
   return "other";
 }
 
+namespace {
+/// The default identity of a process: its kind's name ("recorder" for RECORDER, whose kind name
+/// is "record"), or its own name for OTHER.
+std::string default_identity(ProcessKind kind, const std::string& name) {
+  if (kind == ProcessKind::kOther) return name;
+  if (kind == ProcessKind::kRecord) return "recorder";
+  return kind_name(kind);
+}
+}  // namespace
+
 std::optional<std::pair<fs::path, std::string>> find_binary(ProcessKind kind,
                                                             const BinarySearch& search,
                                                             std::vector<std::string>* tried) {
@@ -207,7 +226,7 @@ std::optional<std::pair<fs::path, std::string>> find_binary(ProcessKind kind,
 }
 
 Plan load_deployment(const fs::path& file, const BinarySearch& search,
-                     const fs::path& default_profiles) {
+                     const fs::path& default_profiles, const SecurityChoice& security) {
   const std::string source = file.string();
   Issues issues(source);
   std::ifstream in(file);
@@ -308,6 +327,47 @@ Plan load_deployment(const fs::path& file, const BinarySearch& search,
                fmt::format("profiles file not found: {}", plan.profiles.string()));
   }
 
+  // Security: the command line, the file, the environment, the build's development PKI.
+  if (d.insecure() && !d.security_dir().empty()) {
+    issues.add(at("insecure"), "insecure", "insecure and security_dir exclude each other");
+  }
+  if (security.insecure) {
+    plan.insecure = true;
+    plan.security_from = "command-line";
+  } else if (!security.dir.empty()) {
+    plan.security_dir = fs::absolute(security.dir).lexically_normal();
+    plan.security_from = "command-line";
+  } else if (d.insecure()) {
+    plan.insecure = true;
+    plan.security_from = "deployment";
+  } else if (!d.security_dir().empty()) {
+    plan.security_dir = (base / d.security_dir()).lexically_normal();
+    plan.security_from = "deployment";
+  } else if (insecure_from_environment()) {
+    plan.insecure = true;
+    plan.security_from = "environment";
+  } else if (const char* env = std::getenv("ALONGSIDE_SECURITY_DIR");
+             env != nullptr && *env != '\0') {
+    plan.security_dir = fs::absolute(env).lexically_normal();
+    plan.security_from = "environment";
+  } else if (!security.fallback_dir.empty()) {
+    plan.security_dir = security.fallback_dir;
+    plan.security_from = "build-tree";
+  }
+  const bool check_identities = !plan.insecure && !plan.security_dir.empty();
+  if (!plan.insecure && plan.security_dir.empty()) {
+    issues.add(at("security_dir"), "security_dir",
+               "no DDS Security directory: set security_dir, alongside-fleet --security-dir or "
+               "$ALONGSIDE_SECURITY_DIR (deploy/security/make-pki.sh makes one), or run "
+               "insecure explicitly (insecure: true, --insecure)");
+  } else if (check_identities) {
+    if (std::error_code ec; !fs::is_regular_file(plan.security_dir / "identity_ca.pem", ec)) {
+      issues.add(at("security_dir"), "security_dir",
+                 fmt::format("{} is not a security directory (no identity_ca.pem; from {})",
+                             plan.security_dir.string(), plan.security_from));
+    }
+  }
+
   if (d.process_size() == 0) issues.add(0, "process", "at least one process is needed");
   const std::regex name_pattern("[a-z][a-z0-9_-]*");
   const std::vector<std::string> builtin_ids = config::builtin_scenario_ids();
@@ -353,6 +413,14 @@ Plan load_deployment(const fs::path& file, const BinarySearch& search,
       issues.add(
           line("log_level"), field("log_level"),
           fmt::format("\"{}\" is not trace, debug, info, warn, error or off", plan_p.log_level));
+    }
+    plan_p.identity = p.identity().empty() ? default_identity(plan_p.kind, p.name()) : p.identity();
+    if (check_identities && !plan_p.identity.empty() &&
+        !fs::is_regular_file(plan.security_dir / "identities" / plan_p.identity / "cert.pem")) {
+      issues.add(line(p.identity().empty() ? "name" : "identity"), field("identity"),
+                 fmt::format("no identity \"{}\" in {} (no identities/{}/cert.pem; make-pki.sh "
+                             "issue makes one)",
+                             plan_p.identity, plan.security_dir.string(), plan_p.identity));
     }
     plan_p.args.assign(p.args().begin(), p.args().end());
     plan_p.overrides.assign(p.set().begin(), p.set().end());
@@ -465,6 +533,12 @@ std::vector<std::string> command_line(const Plan& plan, const ProcessPlan& p,
     argv.insert(argv.end(), {"--origin-lon-deg", format_number(*plan.origin_lon_deg)});
   }
   argv.insert(argv.end(), {"--log-level", p.log_level});
+  if (plan.insecure) {
+    argv.emplace_back("--insecure");
+  } else {
+    argv.insert(argv.end(),
+                {"--security-dir", plan.security_dir.string(), "--identity", p.identity});
+  }
   argv.insert(argv.end(), p.args.begin(), p.args.end());
   return argv;
 }
@@ -480,6 +554,10 @@ std::vector<std::string> fleet_environment(const Plan& plan, const ProcessPlan& 
       "ALONGSIDE_DURATION_S=" + format_number(plan.duration_s),
       "ALONGSIDE_EPOCH_UNIX_NS=" + std::to_string(epoch_unix_ns),
       "ALONGSIDE_LOG_DIR=" + log_dir.string(),
+      // Security for OTHER processes (fleet ones get flags); replaces inherited values.
+      std::string("ALONGSIDE_INSECURE=") + (plan.insecure ? "1" : "0"),
+      "ALONGSIDE_SECURITY_DIR=" + (plan.insecure ? std::string() : plan.security_dir.string()),
+      "ALONGSIDE_IDENTITY=" + (plan.insecure ? std::string() : p.identity),
   };
 }
 

@@ -43,6 +43,14 @@ struct ProcessPlan {
   std::vector<std::string> args;
   std::string log_level = "info";
   bool console = false;
+  std::string identity;  ///< DDS Security identity (when the plan is secure)
+};
+
+/// How the launcher was told to secure the fleet: its command line, then the fallback.
+struct SecurityChoice {
+  std::filesystem::path dir;           ///< --security-dir; empty: not given
+  bool insecure = false;               ///< --insecure
+  std::filesystem::path fallback_dir;  ///< the build tree's development PKI; empty: none
 };
 
 /// A checked deployment with every default applied.
@@ -60,13 +68,22 @@ struct Plan {
   std::optional<double> origin_lat_deg;
   std::optional<double> origin_lon_deg;
   std::vector<ProcessPlan> processes;
+  /// DDS Security: the PKI directory (absolute) every process gets, or insecure.
+  std::filesystem::path security_dir;
+  bool insecure = false;
+  std::string security_from;  ///< command-line, deployment, environment or build-tree
 };
 
 /// Reads, parses (strictly) and checks `file`, resolves relative paths against its directory
 /// and finds every binary. `default_profiles` is used when the file names none and
-/// FASTDDS_DEFAULT_PROFILES_FILE is unset. @throws DeploymentError listing every problem.
+/// FASTDDS_DEFAULT_PROFILES_FILE is unset. Security, first given wins: `security` (the
+/// command line), the file's security_dir / insecure, $ALONGSIDE_INSECURE=1,
+/// $ALONGSIDE_SECURITY_DIR, security.fallback_dir; none is an error, as is a directory
+/// without identity_ca.pem or without a process's identities/<identity>/cert.pem.
+/// @throws DeploymentError listing every problem.
 Plan load_deployment(const std::filesystem::path& file, const BinarySearch& search,
-                     const std::filesystem::path& default_profiles);
+                     const std::filesystem::path& default_profiles,
+                     const SecurityChoice& security = {});
 
 /// The binary of a process of `kind` (not OTHER): bin_dir/alongside-<kind> when bin_dir is
 /// given (and only there), else <exe dir>/../<kind>/alongside-<kind> (the build tree), else

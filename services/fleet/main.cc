@@ -82,6 +82,16 @@ int run(int argc, char** argv) {
                  "DDS domain for every process, 0..232, instead of the deployment's (two fleets on "
                  "one network)")
       ->check(CLI::Range(0, 232));
+  SecurityChoice security;
+  std::string security_dir;
+  app.add_option("--security-dir", security_dir,
+                 "DDS Security: the fleet's PKI directory for every process (default: the "
+                 "deployment's security_dir, else $ALONGSIDE_SECURITY_DIR, else the build tree's "
+                 "development PKI " ALONGSIDE_DEV_PKI_DIR "; docs/security.md)");
+  app.add_flag("--insecure", security.insecure,
+               "Run the whole fleet WITHOUT DDS Security (labs and tests only; the console shows "
+               "it in red); also $ALONGSIDE_INSECURE=1 when the deployment has no security_dir")
+      ->excludes("--security-dir");
   app.add_option("--log-level", log_level, "The launcher's own log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
@@ -98,7 +108,9 @@ int run(int argc, char** argv) {
   search.self_exe = fs::read_symlink("/proc/self/exe", ec);
   Plan plan;
   try {
-    plan = load_deployment(deployment_file, search, ALONGSIDE_DEFAULT_PROFILES_FILE);
+    security.dir = security_dir;
+    if (fs::is_directory(ALONGSIDE_DEV_PKI_DIR, ec)) security.fallback_dir = ALONGSIDE_DEV_PKI_DIR;
+    plan = load_deployment(deployment_file, search, ALONGSIDE_DEFAULT_PROFILES_FILE, security);
   } catch (const DeploymentError& e) {
     std::istringstream lines(e.what());
     for (std::string line; std::getline(lines, line);) {

@@ -26,7 +26,7 @@ Coordinator::Coordinator(const FollowerConfig& config, const ais::LocalNedFrame&
       frame_(frame),
       dt_s_(static_cast<double>(config.period_ns) * 1e-9),
       gate_(frame_, config.ids, config.limits),
-      setpoint_gate_(config.ids),
+      setpoint_gate_(config.ids, config.limits),
       station_(config.setup, config.modes, config.station_options),
       machine_(config.modes) {}
 
@@ -54,10 +54,12 @@ Verdict<OwnFix> Coordinator::on_own_state(const ais::OwnShipState& state,
   return v;
 }
 
-Verdict<control::ReferenceOffset> Coordinator::on_setpoint(const ais::StationSetpoint& setpoint) {
+Verdict<control::ReferenceOffset> Coordinator::on_setpoint(const ais::StationSetpoint& setpoint,
+                                                           std::optional<std::int64_t> now_unix_ns,
+                                                           std::string origin) {
   ++setpoints_taken_;
-  Verdict<control::ReferenceOffset> v = setpoint_gate_.accept(setpoint);
-  if (v) pending_.push_back(PendingSetpoint{setpoint, *v.value});
+  Verdict<control::ReferenceOffset> v = setpoint_gate_.accept(setpoint, now_unix_ns);
+  if (v) pending_.push_back(PendingSetpoint{setpoint, *v.value, std::move(origin)});
   return v;
 }
 
@@ -137,6 +139,7 @@ StepOutput Coordinator::step(StepInputs in) {
     // The gate's decoding (p.offset) is not used: StationControl reads the message's fields.
     SetpointOutcome o;
     o.setpoint = p.setpoint;
+    o.origin = p.origin;
     o.mode = machine_.mode();
     o.outcome = station_.apply(p.setpoint, machine_.mode());
     o.broken_away = station_.broken_away();

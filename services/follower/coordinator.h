@@ -58,6 +58,8 @@ struct FollowerConfig {
 struct PendingSetpoint {
   ais::StationSetpoint setpoint;
   control::ReferenceOffset offset;
+  /// Who sent it, as the shell named it (the DDS writer's GUID; empty: unknown), for the audit.
+  std::string origin;
 };
 
 /// What a step took from the input side (take_inputs), under the caller's mutex.
@@ -79,6 +81,7 @@ struct SetpointOutcome {
   CommandOutcome outcome;
   ais::CoordinationMode mode = ais::CoordinationMode::kWaiting;  ///< the mode it was applied in
   BreakAway broken_away = BreakAway::kNone;                      ///< after it
+  std::string origin;                                            ///< PendingSetpoint::origin
 };
 
 /// The SAFE policy's break-away on entering SAFE (SafePolicy::kBreakAway).
@@ -134,8 +137,11 @@ class Coordinator {
   Verdict<OwnFix> on_own_state(const ais::OwnShipState& state,
                                std::optional<std::int64_t> now_unix_ns);
   /// Counted in setpoints_taken whatever the verdict; an accepted one is applied at the next
-  /// step.
-  Verdict<control::ReferenceOffset> on_setpoint(const ais::StationSetpoint& setpoint);
+  /// step. @param now_unix_ns as on_report (SetpointGate's kTooOld check; none: not checked).
+  /// @param origin who sent it (PendingSetpoint::origin), carried to its SetpointOutcome.
+  Verdict<control::ReferenceOffset> on_setpoint(
+      const ais::StationSetpoint& setpoint, std::optional<std::int64_t> now_unix_ns = std::nullopt,
+      std::string origin = {});
   /// Takes step k's inputs at scenario Unix time now_unix_ns (= epoch + k period_ns): the
   /// measurements (if complete), the fixes, the pending setpoints, the link's QoS events.
   StepInputs take_inputs(std::int64_t k, std::int64_t now_unix_ns, const LinkEvents& events);

@@ -56,6 +56,8 @@ std::string_view reject_name(Reject reason) {
       return "other_vessel";
     case Reject::kTraffic:
       return "traffic";
+    case Reject::kTooOld:
+      return "too_old";
   }
   return "unknown";
 }
@@ -92,6 +94,16 @@ std::optional<Reject> SampleGate::check_order(const std::optional<Newest>& newes
 
 namespace {
 
+/// kTooOld's detail when time_ns is more than max_age_s before now (none: not checked / fresh).
+std::optional<std::string> too_old(std::int64_t time_ns, std::optional<std::int64_t> now_unix_ns,
+                                   double max_age_s) {
+  if (!now_unix_ns) return std::nullopt;
+  const double age_s = static_cast<double>(*now_unix_ns - time_ns) / 1e9;
+  if (!(age_s > max_age_s)) return std::nullopt;
+  return "source_time_ns " + std::to_string(time_ns) + " is " + std::to_string(age_s) +
+         " s old (max_age_s " + std::to_string(max_age_s) + ")";
+}
+
 /// The pose of a decoded fix in the frame, or why there is none.
 std::optional<Reject> pose_of(const ais::PositionFix& fix, const ais::LocalNedFrame& frame,
                               Eigen::Vector3d& eta_n) {
@@ -119,6 +131,12 @@ bool SampleGate::plausible(const LeaderFix& from, const LeaderFix& fix) const {
 
 Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report,
                                       std::optional<std::int64_t> now_unix_ns) {
+  if (report.mmsi != ids_.leader_mmsi && limits_.leader_partition_bound) {
+    return reject<LeaderFix>(leader_, Reject::kUnexpectedMmsi,
+                             "mmsi " + std::to_string(report.mmsi) +
+                                 " in the leader's partition (leader_mmsi " +
+                                 std::to_string(ids_.leader_mmsi) + ")");
+  }
   if (report.mmsi == ids_.vessel_mmsi) return reject<LeaderFix>(leader_, Reject::kOwnVessel);
   if (report.mmsi != ids_.leader_mmsi) return reject<LeaderFix>(leader_, Reject::kTraffic);
   const ais::Result<ais::PositionFix> fix = ais::decode(report);
@@ -135,6 +153,9 @@ Verdict<LeaderFix> SampleGate::accept(const ais::PositionReport& report,
   if (f.rate_of_turn_radps &&
       std::abs(ais::radps_to_deg_per_min(*f.rate_of_turn_radps)) < ais::kRotMaxDegPerMin) {
     out.rate_of_turn_radps = f.rate_of_turn_radps;
+  }
+  if (auto old = too_old(report.source_time_ns, now_unix_ns, limits_.max_age_s)) {
+    return reject<LeaderFix>(leader_, Reject::kTooOld, std::move(*old));
   }
   if (const auto r = check_order(newest_leader_, report.sequence_number, report.source_time_ns)) {
     return reject<LeaderFix>(leader_, *r);
@@ -187,6 +208,9 @@ Verdict<OwnFix> SampleGate::accept(const ais::OwnShipState& state,
   if (const auto r = pose_of(fix.value().position, frame_, out.eta_n)) {
     return reject<OwnFix>(own_, *r);
   }
+  if (auto old = too_old(p.source_time_ns, now_unix_ns, limits_.max_age_s)) {
+    return reject<OwnFix>(own_, Reject::kTooOld, std::move(*old));
+  }
   if (const auto r = check_order(newest_own_, p.sequence_number, p.source_time_ns)) {
     return reject<OwnFix>(own_, *r);
   }
@@ -213,7 +237,8 @@ Verdict<OwnFix> SampleGate::accept(const ais::OwnShipState& state,
   return v;
 }
 
-Verdict<control::ReferenceOffset> SetpointGate::accept(const ais::StationSetpoint& setpoint) {
+Verdict<control::ReferenceOffset> SetpointGate::accept(const ais::StationSetpoint& setpoint,
+                                                       std::optional<std::int64_t> now_unix_ns) {
   auto reject = [this](Reject r, std::string detail = {}) {
     ++counts_.rejected[static_cast<std::size_t>(r)];
     Verdict<control::ReferenceOffset> v;
@@ -227,6 +252,9 @@ Verdict<control::ReferenceOffset> SetpointGate::accept(const ais::StationSetpoin
   if (setpoint.vessel_mmsi != ids_.vessel_mmsi) return reject(Reject::kOtherVessel);
   if (setpoint.leader_mmsi != ids_.leader_mmsi) {
     return reject(Reject::kUnexpectedMmsi, "leader_mmsi " + std::to_string(setpoint.leader_mmsi));
+  }
+  if (auto old = too_old(setpoint.source_time_ns, now_unix_ns, limits_.max_age_s)) {
+    return reject(Reject::kTooOld, std::move(*old));
   }
   if (newest_seq_) {
     if (setpoint.sequence_number == *newest_seq_) return reject(Reject::kDuplicate);

@@ -41,11 +41,14 @@ enum class Reject : std::uint8_t {
   /// A PositionReport of another ship (AIS traffic on the topic, issue 6): ignored, not an
   /// error, checked before anything else (a traffic report's bad field is not ours to count).
   kTraffic,
+  /// Source time before now - GateLimits::max_age_s (issue 9: a replay of recorded samples),
+  /// judged on its own, so that it fires on the first sample too.
+  kTooOld,
 };
-inline constexpr std::size_t kRejectCount = 11;
+inline constexpr std::size_t kRejectCount = 12;
 /// "invalid", "no_position", "no_heading", "unexpected_mmsi", "own_vessel", "duplicate",
-/// "out_of_order", "other_vessel", "future", "outlier", "traffic" (the key=value names of the
-/// logs).
+/// "out_of_order", "other_vessel", "future", "outlier", "traffic", "too_old" (the key=value
+/// names of the logs and the audit log's reasons).
 std::string_view reject_name(Reject reason);
 
 /// Who is who.
@@ -96,20 +99,31 @@ struct StreamCounts {
   std::uint64_t errors() const;
 };
 
-/// Acceptance of the two measurement streams. Rules, in order: ais::validate (kInvalid);
-/// MMSI (PositionReport: leader accepted, own vessel kOwnVessel, else kUnexpectedMmsi;
-/// OwnShipState: own vessel, else kUnexpectedMmsi); position and heading present;
-/// then order against the newest accepted sample of the stream: same sequence number
-/// kDuplicate, a smaller one or an older source time kOutOfOrder; a source time beyond now +
-/// GateLimits::future_tolerance_s kFuture; for the leader, a position its speed and
-/// acceleration bounds cannot explain from the newest accepted report kOutlier (GateLimits).
-/// Accepted positions go through `frame` (to_ned_2d, heading_in_frame).
+/// Acceptance of the two measurement streams. Rules, in order: MMSI and ais::validate
+/// (PositionReport: own vessel kOwnVessel, another ship kTraffic -- both kUnexpectedMmsi when
+/// GateLimits::leader_partition_bound -- then kInvalid; OwnShipState: kInvalid, then own vessel,
+/// else kUnexpectedMmsi); position and heading present; a source time before now -
+/// GateLimits::max_age_s kTooOld; then order against the newest accepted sample of the stream:
+/// same sequence number kDuplicate, a smaller one or an older source time kOutOfOrder; a source
+/// time beyond now + GateLimits::future_tolerance_s kFuture; for the leader, a position its
+/// speed and acceleration bounds cannot explain from the newest accepted report kOutlier
+/// (GateLimits). The time checks need now (accept()'s now_unix_ns). Accepted positions go
+/// through `frame` (to_ned_2d, heading_in_frame).
 /// Plausibility limits of the leader's reports (coordination.md sec. 10, thesis Assumption
 /// 2.1: the leader's speed and acceleration are bounded) and of every sample's time.
 struct GateLimits {
   /// A sample stamped later than now + this (scenario s) is dropped as kFuture: a sender's
   /// clock ahead of ours, or a corrupted stamp. Only checked when accept() is given now.
   double future_tolerance_s = 0.5;
+  /// A sample stamped earlier than now - this (scenario s) is dropped as kTooOld: a replay of
+  /// recorded samples, or one held up far beyond any use (the follower coasts after 1 s). Only
+  /// checked when accept() is given now. Setpoints too (SetpointGate).
+  double max_age_s = 5.0;
+  /// The leader's reports come from a DDS partition only the leader's identity may publish in
+  /// (DDS Security, partition "mmsi.<leader>"): a report there naming another MMSI (the own
+  /// vessel's included) is a per-MMSI binding violation, kUnexpectedMmsi, not kTraffic /
+  /// kOwnVessel (insecure, every ship's reports share the default partition).
+  bool leader_partition_bound = false;
   /// Leader speed bound, m/s: a report implying more since the newest accepted one is kOutlier.
   double leader_max_speed_mps = 15.0;
   /// Leader acceleration bound, m/s^2: a report off the position dead-reckoned from the newest
@@ -163,16 +177,21 @@ class SampleGate {
 };
 
 /// Station setpoints: ais::validate (kInvalid), vessel_mmsi (kOtherVessel), leader_mmsi
-/// (kUnexpectedMmsi), order per stream (kDuplicate / kOutOfOrder). The offset it yields still
-/// goes through CoordinationLaw::set_reference, which may refuse it.
+/// (kUnexpectedMmsi), a source time before now - GateLimits::max_age_s (kTooOld, with now),
+/// order per stream (kDuplicate / kOutOfOrder). The offset it yields still goes through
+/// CoordinationLaw::set_reference, which may refuse it.
 class SetpointGate {
  public:
-  explicit SetpointGate(Identity ids) : ids_(ids) {}
-  Verdict<control::ReferenceOffset> accept(const ais::StationSetpoint& setpoint);
+  explicit SetpointGate(Identity ids, GateLimits limits = {}) : ids_(ids), limits_(limits) {}
+  /// @param now_unix_ns the receiver's scenario time (Unix ns), for the kTooOld check; none:
+  ///        not checked.
+  Verdict<control::ReferenceOffset> accept(const ais::StationSetpoint& setpoint,
+                                           std::optional<std::int64_t> now_unix_ns = std::nullopt);
   const StreamCounts& counts() const { return counts_; }
 
  private:
   Identity ids_;
+  GateLimits limits_;
   std::optional<std::uint64_t> newest_seq_;
   StreamCounts counts_;
 };

@@ -4,12 +4,14 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
 
 #include "common/config/scenario_loader.h"
 #include "common/sim/scenario_setup.h"
+#include "services/common/audit.h"
 
 namespace alongside::follower {
 
@@ -26,6 +28,7 @@ void add_follower_options(CLI::App& app, FollowerOptions& o,
   app.add_option("--set", o.overrides,
                  "Override one scenario field, e.g. --set reference.distance_m=2 (repeatable; "
                  "see alongside-sim --help-config)");
+  o.fleet.identity = "follower";
   service::add_fleet_options(app, o.fleet, default_profiles_file);
   app.add_option("--rate-hz", o.rate_opt,
                  "Control rate, per scenario second (default: the scenario's control_rate_hz)")
@@ -74,6 +77,13 @@ void add_follower_options(CLI::App& app, FollowerOptions& o,
   app.add_option("--future-tolerance-s", o.limits.future_tolerance_s,
                  "Drop a sample stamped more than this (scenario s) ahead of this process's now")
       ->check(positive_up_to(3600.0, "S"))
+      ->capture_default_str();
+  app.add_option("--max-sample-age-s", o.limits.max_age_s,
+                 "Drop a leader report, own-ship state or setpoint stamped more than this "
+                 "(scenario s) before this process's now (too_old: a replay of recorded "
+                 "samples), also when nothing newer came yet; at least 1 s of wall time "
+                 "(times --time-scale); --leader-link ais: 15 unless given")
+      ->check(positive_up_to(86400.0, "S"))
       ->capture_default_str();
   app.add_option("--leader-max-speed-mps", o.limits.leader_max_speed_mps,
                  "Leader speed bound: a report implying more is an outlier (dropped, counted)")
@@ -142,6 +152,7 @@ void add_follower_options(CLI::App& app, FollowerOptions& o,
                  "coordination gains, estimator and acceleration feedforward are used when an "
                  "operator switches to that scheme (default: the running scenario's gains; the "
                  "thesis tunes each scheme apart, e.g. t5.2's for t5.1)");
+  service::add_audit_option(app, o.audit_log);
 }
 
 void add_rerun_options(CLI::App& app, RerunOptions& o) {
@@ -180,7 +191,9 @@ std::optional<FollowerConfig> make_follower_config(const CLI::App& app, const Fo
     if (app.count("--position-tolerance-m") == 0) {
       c.limits.position_tolerance_m = kAisPositionToleranceM;
     }
+    if (app.count("--max-sample-age-s") == 0) c.limits.max_age_s = kAisMaxSampleAgeS;
   }
+  c.limits.max_age_s = std::max(c.limits.max_age_s, kMinSampleAgeWallS * o.fleet.time_scale);
   std::optional<sim::SimulationSetup> loaded =
       service::load_ship_scenario(o.scenario_arg, o.overrides, "no vessels");
   if (!loaded) return std::nullopt;

@@ -22,6 +22,14 @@ namespace alongside::follower {
 inline constexpr double kAisCoastAfterS = 15.0;
 inline constexpr double kAisSafeAfterS = 40.0;
 inline constexpr double kAisPositionToleranceM = 10.0;
+/// --leader-link ais default of --max-sample-age-s: an AIS report's source time is its tag
+/// block's (whole-second) receive time or the gateway's, and a shore feed may hold it up for
+/// seconds; older than the coasting age it is of no use anyway.
+inline constexpr double kAisMaxSampleAgeS = 15.0;
+/// --max-sample-age-s is at least this much wall time (times --time-scale in scenario time), so
+/// that on a scaled clock a loaded machine's scheduling does not age samples out (as
+/// --command-valid-wall-ms for the commands).
+inline constexpr double kMinSampleAgeWallS = 1.0;
 
 /// Where the leader's reports come from: the fleet's 10 Hz leader, or AIS.
 enum class LeaderLink { kFleet, kAis };
@@ -43,6 +51,8 @@ struct FollowerOptions {
   StationOptions station_options;  ///< switch_setup: loaded from switch_config
   std::string switch_config;
   LeaderLink leader_link = LeaderLink::kFleet;
+  /// --audit-log (service::add_audit_option): "" none, "-" stderr.
+  std::string audit_log;
 };
 
 /// The re-run's own options (--rerun LOG and what goes with it).
@@ -63,9 +73,10 @@ void add_rerun_options(CLI::App& app, RerunOptions& o);
 const char* report_profile(LeaderLink link);
 
 /// The FollowerConfig of parsed options, after app.parse(): --leader-link ais defaults for the
-/// options not given on `app`, the scenario (and --switch-config) loaded, identities checked,
-/// the control period and command validity computed. Errors are logged (spdlog, naming the
-/// option or scenario field) and give none: exit kBadInput.
+/// options not given on `app`, --max-sample-age-s raised to kMinSampleAgeWallS of wall time, the
+/// scenario (and --switch-config) loaded, identities checked, the control period and command
+/// validity computed. Errors are logged (spdlog, naming the option or scenario field) and give
+/// none: exit kBadInput.
 /// @param follower_id the instance's id (the live follower: its pid).
 std::optional<FollowerConfig> make_follower_config(const CLI::App& app, const FollowerOptions& o,
                                                    std::uint32_t follower_id);

@@ -15,7 +15,7 @@
 //                      [--vessel-mmsi N] [--origin-lat-deg D] [--origin-lon-deg D]
 //                      [--status-rate-hz HZ] [--duration-s S] [--start-standby]
 //                      [--switch-ramp-s S] [--switch-config SCENARIO] [--leader-link L]
-//                      [--log-level L]
+//                      [--max-sample-age-s S] [--audit-log FILE] [--log-level L]
 //   alongside-follower --rerun LOG [--rerun-tolerance-n X] [--rerun-json FILE|-] [the options
 //                      of the recorded run]
 //
@@ -104,8 +104,27 @@
 // (leader_estimate_*: WGS84 through the fleet's LocalNedFrame, follower::leader_pose_estimate)
 // and broken_away.
 //
+// Application checks (issue 9, docs/security.md), on top of DDS Security: every sample's source
+// time against this process's clock from the first sample on (before the loop's clock exists,
+// a provisional one: the fleet's epoch if given, else the wall clock): older than
+// --max-sample-age-s (5 s, at least 1 wall s; --leader-link ais 15 s) is too_old, so a replay of
+// recorded reports is dropped even when nothing newer came yet; the leader's reports from the
+// leader's partition only, and secured any other MMSI there is unexpected_mmsi (the per-MMSI
+// binding); the order and outlier checks above. A leader outlier is also warned as a possible
+// spoof (alarm=possible_spoof, with the writer's GUID; at once, then at most once a wall
+// second with the count). The audit log (--audit-log FILE, JSON lines, services/common/audit.h;
+// default under alongside-fleet $ALONGSIDE_LOG_DIR/$ALONGSIDE_PROCESS_NAME.audit.jsonl) gets
+// every rejected sample but another ship's data on a shared topic (event "rejected": topic,
+// mmsi, sequence_number, source_time_ns, reason = the gate's reason name, origin = the DDS
+// writer GUID, detail), every setpoint applied or refused ("setpoint_applied" /
+// "setpoint_refused", with its origin; detail: action, mode, outcome) and every ThrustCommand
+// written ("command_sent": vessel mmsi, sequence_number, source_time_ns, detail tau_x_n,
+// tau_y_n, tau_n_nm, ...). Its path is in the start line, the lines written / failed in the
+// last; one that cannot be opened is a start error.
+//
 // Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
-// line or scenario, or DDS failed at start (the message names what); 2 the scheme failed
+// line or scenario, the audit log cannot be opened, or DDS failed at start (the message names
+// what); 2 the scheme failed
 // (non-finite input or output; never expected); --rerun: 0 within tolerance, 3 not.
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -142,6 +161,7 @@
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/audit.h"
 #include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
 #include "services/follower/coordinator.h"
@@ -180,6 +200,8 @@ constexpr const char* kStatusTopic = service::topics::kCoordinationStatus;
 
 /// Scenario seconds between status log lines.
 constexpr std::int64_t kLogPeriodNs = 10'000'000'000;
+/// Wall time between two "possible spoof" warnings (the outliers between are counted in the next).
+constexpr std::chrono::seconds kSpoofWarnPeriod{1};
 
 using PositionReader = dds::Reader<dds::PositionReport, dds::PositionReportPubSubType>;
 using OwnStateReader = dds::Reader<dds::OwnShipState, dds::OwnShipStatePubSubType>;
@@ -218,20 +240,69 @@ struct Inbox {
   std::uint64_t deadline_missed_at_report = 0;
   std::uint64_t liveliness_changes_at_report = 0;
 
-  /// The control loop's clock once it exists (the future-stamp check), under `mutex`.
+  /// The clock the samples' stamps are checked against (too old, future), under `mutex`: a
+  /// provisional one while DDS starts (the fleet's epoch if given, else the wall clock), then
+  /// the control loop's; none while the endpoints are torn down.
   const dds::ScaledClock* clock = nullptr;
   std::optional<std::int64_t> now_unix_ns() const {
     return clock ? std::optional<std::int64_t>(clock->now_unix_ns()) : std::nullopt;
   }
 
-  explicit Inbox(follower::Coordinator& c) : coordinator(c) {}
+  /// The audit log (thread-safe itself; written outside `mutex`).
+  service::AuditLog& audit;
+  /// Leader outliers (possible spoofs) not named by a warning yet, and the last warning.
+  std::uint64_t spoofs_unwarned = 0;
+  std::optional<std::chrono::steady_clock::time_point> last_spoof_warn;
+
+  Inbox(follower::Coordinator& c, service::AuditLog& a) : coordinator(c), audit(a) {}
 };
+
+/// Whether a rejection goes to the audit log: all but another ship's data on a shared topic
+/// (kOwnVessel, kOtherVessel, kTraffic: counted, not errors; they are kUnexpectedMmsi where the
+/// partition binds the MMSI).
+bool audited(follower::Reject r) {
+  return r != follower::Reject::kOwnVessel && r != follower::Reject::kOtherVessel &&
+         r != follower::Reject::kTraffic;
+}
+
+/// The audit record of a rejected sample.
+template <typename V>
+service::AuditRecord rejected_record(const char* topic, const V& verdict, std::uint32_t mmsi,
+                                     std::uint64_t seq, std::int64_t source_time_ns,
+                                     const dds::SampleOrigin& origin) {
+  return service::AuditRecord{.event = "rejected",
+                              .topic = topic,
+                              .mmsi = mmsi,
+                              .sequence_number = seq,
+                              .source_time_ns = source_time_ns,
+                              .reason = std::string(follower::reject_name(*verdict.reason)),
+                              .origin = origin.writer_guid,
+                              .detail = verdict.detail};
+}
+
+/// A leader report off the track the leader's bounds allow: a spoofed position is the likely
+/// cause (issue 9). Warned at once, then at most once per kSpoofWarnPeriod with the count since;
+/// under the inbox mutex.
+void warn_possible_spoof(Inbox& inbox, const ais::PositionReport& report, const std::string& detail,
+                         const dds::SampleOrigin& origin) {
+  ++inbox.spoofs_unwarned;
+  const auto now = std::chrono::steady_clock::now();
+  if (inbox.last_spoof_warn && now - *inbox.last_spoof_warn < kSpoofWarnPeriod) return;
+  spdlog::warn(
+      "possible spoof: leader report rejected as outlier alarm=possible_spoof topic={} mmsi={} "
+      "sequence_number={} source_time_ns={} origin={} outliers={} detail=\"{}\" (the follower "
+      "does not steer by it)",
+      kPositionTopic, report.mmsi, report.sequence_number, report.source_time_ns,
+      origin.writer_guid, inbox.spoofs_unwarned, detail);
+  inbox.last_spoof_warn = now;
+  inbox.spoofs_unwarned = 0;
+}
 
 /// Logs a rejection once per burst (a run of rejections on one stream); unexpected MMSIs and
 /// own-vessel reports are not bursts of bad data and are logged at their first sample only.
 template <typename V>
 void log_reject(const char* topic, const V& verdict, std::uint32_t mmsi, std::uint64_t seq,
-                bool& burst, const follower::StreamCounts& counts) {
+                bool& burst, const follower::StreamCounts& counts, const std::string& origin) {
   const follower::Reject r = *verdict.reason;
   if (r == follower::Reject::kOwnVessel || r == follower::Reject::kOtherVessel ||
       r == follower::Reject::kTraffic) {
@@ -239,13 +310,17 @@ void log_reject(const char* topic, const V& verdict, std::uint32_t mmsi, std::ui
   }
   if (r == follower::Reject::kUnexpectedMmsi) {
     if (counts.of(r) == 1) {
-      spdlog::warn("sample from unexpected mmsi topic={} mmsi={} (counted, dropped)", topic, mmsi);
+      spdlog::warn(
+          "sample from unexpected mmsi topic={} mmsi={} origin={} detail=\"{}\" (counted, "
+          "dropped)",
+          topic, mmsi, origin, verdict.detail);
     }
     return;
   }
   if (!burst) {
-    spdlog::warn("sample dropped topic={} reason={} mmsi={} sequence_number={} detail=\"{}\"",
-                 topic, follower::reject_name(r), mmsi, seq, verdict.detail);
+    spdlog::warn(
+        "sample dropped topic={} reason={} mmsi={} sequence_number={} origin={} detail=\"{}\"",
+        topic, follower::reject_name(r), mmsi, seq, origin, verdict.detail);
   }
   burst = true;
 }
@@ -316,6 +391,41 @@ void log_step(const follower::StepOutput& out, const follower::Coordinator& coor
     }
   }
   (void)coordinator;
+}
+
+/// The audit records of a control step: every setpoint applied or refused, with its origin.
+void audit_step(service::AuditLog& audit, const follower::StepOutput& out) {
+  for (const follower::SetpointOutcome& s : out.setpoints) {
+    audit.write(service::AuditRecord{
+        .event = s.outcome.applied ? "setpoint_applied" : "setpoint_refused",
+        .topic = kSetpointTopic,
+        .mmsi = s.setpoint.vessel_mmsi,
+        .sequence_number = s.setpoint.sequence_number,
+        .source_time_ns = s.setpoint.source_time_ns,
+        .reason = {},
+        .origin = s.origin,
+        .detail =
+            fmt::format("action={} mode={} broken_away={} t_s={:.3f}: {}",
+                        follower::action_name(s.setpoint.action), follower::mode_name(s.mode),
+                        follower::break_away_name(s.broken_away), out.t_s, s.outcome.detail)});
+  }
+}
+
+/// The audit record of a ThrustCommand written to the vessel.
+service::AuditRecord command_record(const ais::ThrustCommand& c) {
+  return service::AuditRecord{
+      .event = "command_sent",
+      .topic = kCommandTopic,
+      .mmsi = c.vessel_mmsi,
+      .sequence_number = c.sequence_number,
+      .source_time_ns = c.source_time_ns,
+      .reason = {},
+      .origin = {},
+      .detail = fmt::format(
+          "tau_x_n={:.6g} tau_y_n={:.6g} tau_n_nm={:.6g} follower_id={} valid_for_ns={} "
+          "leader_report_time_ns={} own_state_time_ns={}",
+          c.force_x_n, c.force_y_n, c.moment_z_nm, c.follower_id, c.valid_for_ns,
+          c.leader_report_time_ns, c.own_state_time_ns)};
 }
 
 /// The recorder's "alongside.fleet" metadata value `key` as a double, if there and numeric.
@@ -428,9 +538,12 @@ int run_follower(int argc, char** argv) {
 
   // ---- config ------------------------------------------------------------------------------
   const auto follower_id = static_cast<std::uint32_t>(::getpid());
-  const std::optional<follower::FollowerConfig> config =
+  std::optional<follower::FollowerConfig> config =
       follower::make_follower_config(app, options, follower_id);
   if (!config) return kBadInput;
+  // Secure: the leader reader sees only the leader's partition, where only the leader's
+  // identity may publish; any other MMSI there is a binding violation (SampleGate).
+  config->limits.leader_partition_bound = !fleet.insecure && !fleet.security_dir.empty();
   const sim::SimulationSetup& setup = config->setup;
   const follower::ModeConfig& modes = config->modes;
   const follower::Identity ids = config->ids;
@@ -446,6 +559,14 @@ int run_follower(int argc, char** argv) {
     return kBadInput;
   }
   follower::StationControl& station = coordinator->station();
+
+  std::unique_ptr<service::AuditLog> audit;
+  try {
+    audit = service::AuditLog::open(options.audit_log, "follower", fleet.identity);
+  } catch (const std::exception& e) {
+    spdlog::error("start failed: --audit-log: {}", e.what());
+    return kBadInput;
+  }
 
   const std::optional<service::DdsSetup> dds_start =
       service::dds_setup(fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
@@ -468,7 +589,8 @@ int run_follower(int argc, char** argv) {
       "feedback={} leader_mmsi={} vessel_mmsi={} follower_id={} origin_lat_deg={} "
       "origin_lon_deg={} command_valid_ns={} report_grace_wall_ns={} between_samples={} "
       "start_standby={} switch_ramp_s={} switch_config={} leader_link={} report_profile={} "
-      "coast_after_s={} safe_after_s={} position_tolerance_m={} log_level={}",
+      "coast_after_s={} safe_after_s={} position_tolerance_m={} max_sample_age_s={} "
+      "future_tolerance_s={} leader_partition_bound={} audit_log={} log_level={}",
       options.scenario_arg, setup.scenario_id, joined(options.overrides), fleet.domain,
       profiles_file, fleet.time_scale,
       fleet.epoch_unix_ns ? std::to_string(*fleet.epoch_unix_ns) : "now", rate_hz, period_ns,
@@ -480,6 +602,8 @@ int run_follower(int argc, char** argv) {
       options.switch_config.empty() ? "none" : options.switch_config,
       options.leader_link == follower::LeaderLink::kAis ? "ais" : "fleet", report_profile,
       modes.coast_after_s, modes.safe_after_s, config->limits.position_tolerance_m,
+      config->limits.max_age_s, config->limits.future_tolerance_s,
+      config->limits.leader_partition_bound, options.audit_log.empty() ? "none" : options.audit_log,
       fleet.log_level);
   if (config->station_options.start_standby) {
     spdlog::info("standby station={} kept_distance_m={} (approach on an operator's APPROACH)",
@@ -488,7 +612,15 @@ int run_follower(int argc, char** argv) {
 
   service::install_signal_handlers();
 
-  Inbox inbox(*coordinator);
+  Inbox inbox(*coordinator, *audit);
+  // The samples' stamps are checked from the first one on (a replay of old reports must not
+  // pass just because nothing newer came yet): against this clock until the loop's exists.
+  // Given an epoch it is the loop's clock; without one the loop's epoch is "now once DDS is
+  // up", which the wall clock now approaches from below.
+  const dds::ScaledClock provisional_clock(
+      fleet.epoch_unix_ns ? fleet.time_scale : 1.0,
+      service::unix_ns_time_point(service::fleet_epoch_unix_ns(fleet)));
+  inbox.clock = &provisional_clock;
   std::uint64_t commands_sent = 0, write_failed = 0, status_sent = 0;
   std::uint64_t report_waits = 0;
   std::string stop_reason = "duration";
@@ -505,65 +637,103 @@ int run_follower(int argc, char** argv) {
     std::optional<StatusReader> status_in;
     try {
       participant.emplace(participant_options);
-      command_out.emplace(*participant, kCommandTopic, "thrust_command_writer");
-      status_out.emplace(*participant, kStatusTopic, "coordination_status_writer");
+      // Secure: the leader's reports only from the leader's partition (the per-MMSI binding:
+      // only an identity authorised for the leader's MMSI may publish there), own state,
+      // setpoints and statuses from the vessel's, commands and status into the vessel's.
+      const dds::Partitions leader_part =
+          participant->partition(dds::ship_partition(ids.leader_mmsi));
+      const dds::Partitions vessel_part =
+          participant->partition(dds::ship_partition(ids.vessel_mmsi));
+      command_out.emplace(*participant, kCommandTopic, "thrust_command_writer", vessel_part);
+      status_out.emplace(*participant, kStatusTopic, "coordination_status_writer", vessel_part);
       position_in.emplace(
-          *participant, kPositionTopic, report_profile,
-          PositionReader::Callback([&inbox](const dds::PositionReport& msg) {
+          *participant, kPositionTopic, report_profile, leader_part,
+          PositionReader::OriginCallback([&inbox](const dds::PositionReport& msg,
+                                                  const dds::SampleOrigin& origin) {
             const ais::PositionReport plain = dds::to_plain(msg);
-            std::lock_guard<std::mutex> lock(inbox.mutex);
-            const follower::Verdict<follower::LeaderFix> v =
-                inbox.coordinator.on_report(plain, inbox.now_unix_ns());
-            if (v) {
-              if (inbox.leader_burst) spdlog::info("{} samples valid again", kPositionTopic);
-              inbox.leader_burst = false;
-              inbox.newest_leader_ns.store(v.value->source_time_ns, std::memory_order_release);
-              if (const dds::LinkStats* st = inbox.report_stats.load()) {
-                inbox.deadline_missed_at_report = st->deadline_missed.load();
-                inbox.liveliness_changes_at_report = st->liveliness_changes.load();
+            std::optional<service::AuditRecord> record;
+            {
+              std::lock_guard<std::mutex> lock(inbox.mutex);
+              const follower::Verdict<follower::LeaderFix> v =
+                  inbox.coordinator.on_report(plain, inbox.now_unix_ns());
+              if (v) {
+                if (inbox.leader_burst) spdlog::info("{} samples valid again", kPositionTopic);
+                inbox.leader_burst = false;
+                inbox.newest_leader_ns.store(v.value->source_time_ns, std::memory_order_release);
+                if (const dds::LinkStats* st = inbox.report_stats.load()) {
+                  inbox.deadline_missed_at_report = st->deadline_missed.load();
+                  inbox.liveliness_changes_at_report = st->liveliness_changes.load();
+                }
+                inbox.leader_arrived.notify_one();
+              } else {
+                log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number, inbox.leader_burst,
+                           inbox.coordinator.gate().leader_counts(), origin.writer_guid);
+                if (*v.reason == follower::Reject::kOutlier) {
+                  warn_possible_spoof(inbox, plain, v.detail, origin);
+                }
+                if (audited(*v.reason)) {
+                  record = rejected_record(kPositionTopic, v, plain.mmsi, plain.sequence_number,
+                                           plain.source_time_ns, origin);
+                }
               }
-              inbox.leader_arrived.notify_one();
-            } else {
-              log_reject(kPositionTopic, v, plain.mmsi, plain.sequence_number, inbox.leader_burst,
-                         inbox.coordinator.gate().leader_counts());
             }
+            if (record) inbox.audit.write(*record);
           }));
-      own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader",
-                     OwnStateReader::Callback([&inbox](const dds::OwnShipState& msg) {
+      own_in.emplace(*participant, kOwnStateTopic, "own_ship_state_reader", vessel_part,
+                     OwnStateReader::OriginCallback([&inbox](const dds::OwnShipState& msg,
+                                                             const dds::SampleOrigin& origin) {
                        const ais::OwnShipState plain = dds::to_plain(msg);
-                       std::lock_guard<std::mutex> lock(inbox.mutex);
-                       const follower::Verdict<follower::OwnFix> v =
-                           inbox.coordinator.on_own_state(plain, inbox.now_unix_ns());
-                       if (v) {
-                         if (inbox.own_burst) {
-                           spdlog::info("{} samples valid again", kOwnStateTopic);
+                       std::optional<service::AuditRecord> record;
+                       {
+                         std::lock_guard<std::mutex> lock(inbox.mutex);
+                         const follower::Verdict<follower::OwnFix> v =
+                             inbox.coordinator.on_own_state(plain, inbox.now_unix_ns());
+                         if (v) {
+                           if (inbox.own_burst)
+                             spdlog::info("{} samples valid again", kOwnStateTopic);
+                           inbox.own_burst = false;
+                         } else {
+                           log_reject(kOwnStateTopic, v, plain.position.mmsi,
+                                      plain.position.sequence_number, inbox.own_burst,
+                                      inbox.coordinator.gate().own_counts(), origin.writer_guid);
+                           if (audited(*v.reason)) {
+                             record = rejected_record(kOwnStateTopic, v, plain.position.mmsi,
+                                                      plain.position.sequence_number,
+                                                      plain.position.source_time_ns, origin);
+                           }
                          }
-                         inbox.own_burst = false;
-                       } else {
-                         log_reject(kOwnStateTopic, v, plain.position.mmsi,
-                                    plain.position.sequence_number, inbox.own_burst,
-                                    inbox.coordinator.gate().own_counts());
                        }
+                       if (record) inbox.audit.write(*record);
                      }));
-      setpoint_in.emplace(*participant, kSetpointTopic, "station_setpoint_reader",
-                          SetpointReader::Callback([&inbox](const dds::StationSetpoint& msg) {
-                            const ais::StationSetpoint plain = dds::to_plain(msg);
-                            std::lock_guard<std::mutex> lock(inbox.mutex);
-                            const follower::Verdict<control::ReferenceOffset> v =
-                                inbox.coordinator.on_setpoint(plain);
-                            if (v) {
-                              inbox.setpoint_burst = false;
-                            } else {
-                              log_reject(kSetpointTopic, v, plain.vessel_mmsi,
-                                         plain.sequence_number, inbox.setpoint_burst,
-                                         inbox.coordinator.setpoint_gate().counts());
-                            }
-                          }));
+      setpoint_in.emplace(
+          *participant, kSetpointTopic, "station_setpoint_reader", vessel_part,
+          SetpointReader::OriginCallback(
+              [&inbox](const dds::StationSetpoint& msg, const dds::SampleOrigin& origin) {
+                const ais::StationSetpoint plain = dds::to_plain(msg);
+                std::optional<service::AuditRecord> record;
+                {
+                  std::lock_guard<std::mutex> lock(inbox.mutex);
+                  const follower::Verdict<control::ReferenceOffset> v =
+                      inbox.coordinator.on_setpoint(plain, inbox.now_unix_ns(), origin.writer_guid);
+                  if (v) {
+                    inbox.setpoint_burst = false;
+                  } else {
+                    log_reject(kSetpointTopic, v, plain.vessel_mmsi, plain.sequence_number,
+                               inbox.setpoint_burst, inbox.coordinator.setpoint_gate().counts(),
+                               origin.writer_guid);
+                    if (audited(*v.reason)) {
+                      record = rejected_record(kSetpointTopic, v, plain.vessel_mmsi,
+                                               plain.sequence_number, plain.source_time_ns, origin);
+                    }
+                  }
+                }
+                if (record) inbox.audit.write(*record);
+              }));
       // A second follower for the own vessel: two controllers would fight over one ship. Its
       // CoordinationStatus gives it away; reported once per instance (the vessel refuses its
       // commands while ours are fresh).
       status_in.emplace(
-          *participant, kStatusTopic, "coordination_status_reader",
+          *participant, kStatusTopic, "coordination_status_reader", vessel_part,
           StatusReader::Callback([&inbox, &ids, follower_id](const dds::CoordinationStatus& msg) {
             if (msg.vessel_mmsi() != ids.vessel_mmsi || msg.follower_id() == follower_id) return;
             std::lock_guard<std::mutex> lock(inbox.mutex);
@@ -677,6 +847,7 @@ int run_follower(int argc, char** argv) {
       // ---- step, modes, command (follower::Coordinator) --------------------------------------
       const follower::StepOutput out = coordinator->step(std::move(inputs));
       log_step(out, *coordinator, modes);
+      audit_step(*audit, out);
       if (out.failure) {
         code = kSchemeFailed;
         stop_reason = out.failure->reason;
@@ -686,6 +857,7 @@ int run_follower(int argc, char** argv) {
         if (command_out->write(dds::to_dds(*out.command))) {
           ++commands_sent;
           write_burst = false;
+          audit->write(command_record(*out.command));
         } else {
           ++write_failed;
           if (!write_burst) {
@@ -754,6 +926,9 @@ int run_follower(int argc, char** argv) {
       c.setpoint_gate().counts().of(follower::Reject::kInvalid),
       c.setpoint_gate().counts().of(follower::Reject::kOtherVessel), c.setpoints_applied(),
       c.setpoints_refused(), report_waits, inbox.other_followers.size(), service::signal_count());
+  spdlog::info("audit log={} lines_written={} lines_failed={}",
+               audit->path().empty() ? "none" : audit->path(), audit->written(),
+               audit->write_failed());
   return code;
 }
 

@@ -198,7 +198,7 @@ void rerun_one(const record::Voyage& voyage, const FollowerConfig& base,
     coord.on_own_state(s.sample, s.log_time_ns);
   };
   const auto feed_setpoint = [&coord](const record::Stamped<ais::StationSetpoint>& s) {
-    coord.on_setpoint(s.sample);
+    coord.on_setpoint(s.sample, s.log_time_ns);
   };
 
   std::size_t next = 0;  // the next recorded command

@@ -101,6 +101,7 @@ int run_leader(int argc, char** argv) {
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
   service::FleetOptions fleet;
+  fleet.identity = "leader";
   double rate_hz = 10.0;
   std::uint32_t mmsi = kDefaultMmsi;
   std::string name = "ALONGSIDE LEADER";
@@ -189,8 +190,10 @@ int run_leader(int argc, char** argv) {
     std::optional<StaticWriter> static_out;
     try {
       participant.emplace(participant_options);
-      position_out.emplace(*participant, kPositionTopic, "position_report_writer");
-      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer");
+      // Secure: in the leader's own partition, the only one its permissions let it publish in.
+      const dds::Partitions own = participant->partition(dds::ship_partition(mmsi));
+      position_out.emplace(*participant, kPositionTopic, "position_report_writer", own);
+      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer", own);
     } catch (const dds::DdsError& e) {
       spdlog::error("dds start failed: {}", e.what());
       return kBadInput;

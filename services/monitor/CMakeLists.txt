@@ -44,7 +44,8 @@ add_executable(alongside-monitor main.cc)
 target_link_libraries(alongside-monitor PRIVATE
   alongside::monitor_core alongside::monitor_web alongside::operator_command alongside::sim
   alongside::config alongside::ais alongside::dds alongside::dds_runtime alongside::scaled_clock
-  alongside::service_common spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
+  alongside::service_common alongside::security spdlog::spdlog CLI11::CLI11
+  nlohmann_json::nlohmann_json fmt::fmt)
 # Fallback profiles file when neither --profiles nor FASTDDS_DEFAULT_PROFILES_FILE is given;
 # the default --web-root: the build tree's site, else the installed one.
 target_compile_definitions(alongside-monitor PRIVATE

@@ -12,8 +12,8 @@
 //   in  alongside/coordination_status  CoordinationStatus for the vessel,
 //                                      coordination_status_reader
 //   in  alongside/station_setpoint     StationSetpoint for the vessel, station_setpoint_reader
-//   out alongside/station_setpoint     the operator's StationSetpoints (only with a token),
-//                                      station_setpoint_writer
+//   out alongside/station_setpoint     the operator's StationSetpoints (only with a token and,
+//                                      secured, the operator role), station_setpoint_writer
 //
 //   alongside-monitor [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
 //                     [--time-scale X] [--epoch-unix-ns NS] [--duration-s S]
@@ -26,6 +26,7 @@
 //                     [--http on|off] [--http-bind HOST] [--http-port N] [--http-url-file PATH]
 //                     [--web-root DIR] [--web-period-s S] [--max-consoles N]
 //                     [--http-write-timeout-s S] [--operator-token-file PATH]
+//                     [--security-dir DIR] [--identity NAME] [--insecure] [--audit-log PATH]
 //
 // Console server (services/monitor/web_server.h): static files from --web-root, GET /api/hello,
 // /api/state, /api/fleet, the SSE stream /api/events (state every --web-period-s wall seconds,
@@ -38,6 +39,22 @@
 // (services/monitor/operator_command.h) is written with --vessel-mmsi / --leader-mmsi, the next
 // sequence number (1, 2, ... per run) and the scenario clock's time; 202 only once written (500
 // if the write failed); every command is logged (info) with the client's address and action.
+//
+// Security (issue 9): hello carries `security` {mode "secured" | "insecure", identity, role,
+// subject, not_after, warning (insecure)} and `read_only_reason`; the page shows an insecure
+// participant as a red banner that cannot be dismissed, a secured one as "secured · identity
+// (role)"; the terminal display's first line says the same. Secured, operator commands need
+// the DDS role "operator" (only its permissions allow publishing StationSetpoint): with any
+// other role (observer, recorder, ...) no StationSetpoint writer is made, the token is ignored
+// and every login and command gets 403 "read-only console: this monitor's identity 'observer'
+// has role observer, not operator" (logged at start). Insecure: the token alone decides.
+// POST /api/login (the token) answers a login id, which the page sends as X-Alongside-Login.
+// Audit (--audit-log, services/common/audit.h): operator_login, operator_login_refused,
+// operator_command, operator_command_refused, operator_ack, operator_ack_refused, each with
+// origin "console client=ADDR:PORT login=N|none", commands with the setpoint's topic, vessel
+// MMSI, sequence number, source time and values in detail, refusals with a reason (no_token,
+// wrong_token, read_only, not_json, body_too_large, bad_request, invalid_setpoint,
+// write_failed, stopping, unknown_alarm).
 //
 // A thin shell (style.md): every sample goes through monitor::MonitorCore
 // (services/monitor/monitor_core.h: validate, expected MMSIs, sequence gaps, bursts, the
@@ -116,9 +133,9 @@
 // streams opened and closed, and a final "stopped ..." line.
 //
 // Exit codes: 0 stopped by SIGINT/SIGTERM or --duration-s reached (after the final line); 1 bad
-// command line or scenario, --status-out or --http-url-file not writable, an unusable operator
-// token, a web root without index.html, the HTTP port not free, or DDS failed at start (the
-// message names what).
+// command line or scenario, --status-out, --http-url-file or --audit-log not writable, an
+// unusable operator token, a web root without index.html, the HTTP port not free, or DDS failed at
+// start (the message names what).
 
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -128,6 +145,7 @@
 #include <array>
 #include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -140,6 +158,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -151,9 +170,11 @@
 #include "common/dds/adapter.h"
 #include "common/dds/runtime.h"
 #include "common/dds/scaled_clock.h"
+#include "common/security/identity.h"
 #include "common/sim/simulation.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/audit.h"
 #include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
 #include "services/monitor/monitor_core.h"
@@ -313,17 +334,21 @@ class StatusOut {
   bool failing_ = false;
 };
 
-/// The console's POST handlers (on the HTTP server's worker threads): operator commands ->
-/// StationSetpoint on DDS, alarm acknowledgements -> the core.
+/// The console's POST handlers (on the HTTP server's worker threads): operator logins, operator
+/// commands -> StationSetpoint on DDS, alarm acknowledgements -> the core; every one, accepted
+/// or refused (the server's own refusals through refused()), goes to the audit log with its
+/// origin (the console client's address and login id).
 class Commander {
  public:
   Commander(Shared& shared, const dds::ScaledClock& clock, std::uint32_t vessel_mmsi,
-            std::uint32_t leader_mmsi, const monitor::CommandLimits& limits)
+            std::uint32_t leader_mmsi, const monitor::CommandLimits& limits,
+            service::AuditLog& audit)
       : shared_(shared),
         clock_(clock),
         vessel_mmsi_(vessel_mmsi),
         leader_mmsi_(leader_mmsi),
-        limits_(limits) {}
+        limits_(limits),
+        audit_(audit) {}
 
   /// The writer commands go to (nullptr: none, or going away; waits for a write in progress).
   void attach(SetpointWriter* writer) {
@@ -331,14 +356,56 @@ class Commander {
     writer_ = writer;
   }
 
+  /// POST /api/login (the token already checked by the server): a login id for the audit.
+  monitor::Reply login(const monitor::PostRequest& request) {
+    std::uint64_t id = 0;
+    {
+      std::lock_guard<std::mutex> lock(logins_mutex_);
+      id = next_login_++;
+      logins_.insert(id);
+      if (logins_.size() > kMaxLogins) logins_.erase(logins_.begin());
+    }
+    const std::string origin = "console client=" + request.client + " login=" + std::to_string(id);
+    spdlog::info("operator login client={} login={}", request.client, id);
+    audit_.write(record("operator_login", "", origin, "token accepted"));
+    return {200, json{{"ok", true}, {"login_id", std::to_string(id)}}.dump()};
+  }
+
+  /// A POST the server refused (token, content type, size): audited.
+  void refused(const monitor::PostRefusal& r) {
+    const std::string origin = origin_of(r.client, r.login_id);
+    std::string event = "operator_command_refused";
+    if (r.path == "/api/login") event = "operator_login_refused";
+    if (r.path == "/api/alarms/ack") event = "operator_ack_refused";
+    if (r.path == "/api/login") {
+      spdlog::warn("operator login refused client={} status={} reason={}: {}", r.client, r.status,
+                   r.reason, r.message);
+    }
+    service::AuditRecord rec =
+        record(event, r.reason, origin, "status " + std::to_string(r.status) + ": " + r.message);
+    if (r.path == "/api/command") {
+      rec.topic = service::topics::kStationSetpoint;
+      rec.mmsi = vessel_mmsi_;
+    }
+    audit_.write(rec);
+  }
+
   /// POST /api/command (token and content type already checked by the server).
   monitor::Reply command(const monitor::PostRequest& request) {
+    const std::string origin = origin_of(request.client, request.login_id);
     auto parsed = monitor::parse_command(request.body, limits_);
-    if (const auto* refusal = std::get_if<monitor::Refusal>(&parsed)) return bad(*refusal);
+    if (const auto* refusal = std::get_if<monitor::Refusal>(&parsed)) {
+      return refuse_command(origin, 0, "bad_request", *refusal);
+    }
     const monitor::OperatorCommand& command = std::get<monitor::OperatorCommand>(parsed);
     const std::string_view name = monitor::command_name(command.action);
     std::lock_guard<std::mutex> lock(mutex_);  // one command at a time: sequence = write order
-    if (!writer_) return {503, error("no StationSetpoint writer (the monitor is stopping)")};
+    if (!writer_) {
+      audit_command(
+          "operator_command_refused", origin, 0, 0, "stopping",
+          std::string("command=") + std::string(name) + " status 503: no StationSetpoint writer");
+      return {503, error("no StationSetpoint writer (the monitor is stopping)")};
+    }
     monitor::SetpointContext context;
     context.vessel_mmsi = vessel_mmsi_;
     context.leader_mmsi = leader_mmsi_;
@@ -346,23 +413,34 @@ class Commander {
     context.source_time_ns = clock_.now_unix_ns();
     context.station = shared_.reference();
     auto made = monitor::to_setpoint(command, context);
-    if (const auto* refusal = std::get_if<monitor::Refusal>(&made)) return bad(*refusal);
+    if (const auto* refusal = std::get_if<monitor::Refusal>(&made)) {
+      return refuse_command(origin, context.sequence_number, "invalid_setpoint", *refusal);
+    }
     const ais::StationSetpoint& sp = std::get<ais::StationSetpoint>(made);
+    const std::string values = fmt::format(
+        "command={} action={} vessel_mmsi={} leader_mmsi={} distance_m={} bearing_rad={} "
+        "heading_offset_rad={} scheme={}",
+        name, monitor::action_idl_name(sp.action), sp.vessel_mmsi, sp.leader_mmsi, sp.distance_m,
+        sp.bearing_rad, sp.heading_offset_rad, ais::scheme_name(sp.scheme));
     if (!writer_->write(dds::to_dds(sp))) {
       spdlog::error(
           "operator command not written client={} command={} sequence_number={} (the "
           "StationSetpoint writer refused it)",
           request.client, name, sp.sequence_number);
+      audit_command("operator_command_refused", origin, sp.sequence_number, sp.source_time_ns,
+                    "write_failed", values + " status 500: the StationSetpoint writer refused it");
       return {500, error("the StationSetpoint could not be written")};
     }
     ++next_sequence_;
     spdlog::info(
-        "operator command client={} command={} action={} sequence_number={} vessel_mmsi={} "
-        "leader_mmsi={} distance_m={} bearing_rad={} heading_offset_rad={} scheme={} "
-        "source_time_ns={}",
-        request.client, name, monitor::action_idl_name(sp.action), sp.sequence_number,
-        sp.vessel_mmsi, sp.leader_mmsi, sp.distance_m, sp.bearing_rad, sp.heading_offset_rad,
-        ais::scheme_name(sp.scheme), sp.source_time_ns);
+        "operator command client={} login={} command={} action={} sequence_number={} "
+        "vessel_mmsi={} leader_mmsi={} distance_m={} bearing_rad={} heading_offset_rad={} "
+        "scheme={} source_time_ns={}",
+        request.client, request.login_id.empty() ? "none" : request.login_id, name,
+        monitor::action_idl_name(sp.action), sp.sequence_number, sp.vessel_mmsi, sp.leader_mmsi,
+        sp.distance_m, sp.bearing_rad, sp.heading_offset_rad, ais::scheme_name(sp.scheme),
+        sp.source_time_ns);
+    audit_command("operator_command", origin, sp.sequence_number, sp.source_time_ns, "", values);
     return {202, json{{"accepted", true},
                       {"sequence_number", sp.sequence_number},
                       {"command", name},
@@ -372,25 +450,73 @@ class Commander {
 
   /// POST /api/alarms/ack.
   monitor::Reply ack(const monitor::PostRequest& request) {
+    const std::string origin = origin_of(request.client, request.login_id);
     auto parsed = monitor::parse_ack(request.body);
-    if (const auto* refusal = std::get_if<monitor::Refusal>(&parsed)) return bad(*refusal);
+    if (const auto* refusal = std::get_if<monitor::Refusal>(&parsed)) {
+      audit_.write(
+          record("operator_ack_refused", "bad_request", origin, "status 400: " + refusal->message));
+      return bad(*refusal);
+    }
     const std::string& id = std::get<std::string>(parsed);
     switch (shared_.ack(id)) {
       case monitor::AckResult::kAcked:
         spdlog::info("operator ack client={} id={}", request.client, id);
+        audit_.write(record("operator_ack", "", origin, "alarm " + id));
         return {200, json{{"acked", true}, {"id", id}, {"already", false}}.dump()};
       case monitor::AckResult::kAlreadyAcked:
         spdlog::info("operator ack client={} id={} (already acknowledged)", request.client, id);
+        audit_.write(record("operator_ack", "", origin, "alarm " + id + " (already acknowledged)"));
         return {200, json{{"acked", true}, {"id", id}, {"already", true}}.dump()};
       case monitor::AckResult::kUnknown:
         break;
     }
+    audit_.write(record("operator_ack_refused", "unknown_alarm", origin,
+                        "status 404: alarm " + id + " not listed"));
     return {404,
             json{{"error", "unknown alarm id \"" + id + "\" (not listed)"}, {"field", "id"}}.dump(
                 -1, ' ', false, json::error_handler_t::replace)};
   }
 
  private:
+  static constexpr std::size_t kMaxLogins = 4096;
+
+  /// "console client=ADDR:PORT login=N" (N as the page sent it; "(not issued)" when this
+  /// monitor never answered a login with it; "none" without one).
+  std::string origin_of(const std::string& client, const std::string& login_id) {
+    std::string o = "console client=" + client + " login=";
+    if (login_id.empty()) return o + "none";
+    std::uint64_t id = 0;
+    const auto [end, ec] = std::from_chars(login_id.data(), login_id.data() + login_id.size(), id);
+    std::lock_guard<std::mutex> lock(logins_mutex_);
+    const bool issued =
+        ec == std::errc() && end == login_id.data() + login_id.size() && logins_.count(id) > 0;
+    return o + login_id + (issued ? "" : "(not issued)");
+  }
+  void audit_command(const char* event, const std::string& origin, std::uint64_t sequence,
+                     std::int64_t source_time_ns, const std::string& reason,
+                     const std::string& detail) {
+    service::AuditRecord rec = record(event, reason, origin, detail);
+    rec.topic = service::topics::kStationSetpoint;
+    rec.mmsi = vessel_mmsi_;
+    rec.sequence_number = sequence;
+    rec.source_time_ns = source_time_ns;
+    audit_.write(rec);
+  }
+  static service::AuditRecord record(std::string event, std::string reason, std::string origin,
+                                     std::string detail) {
+    service::AuditRecord rec;
+    rec.event = std::move(event);
+    rec.reason = std::move(reason);
+    rec.origin = std::move(origin);
+    rec.detail = std::move(detail);
+    return rec;
+  }
+  monitor::Reply refuse_command(const std::string& origin, std::uint64_t sequence,
+                                const char* reason, const monitor::Refusal& r) {
+    audit_command("operator_command_refused", origin, sequence, 0, reason,
+                  "status 400: field " + r.field + ": " + r.message);
+    return bad(r);
+  }
   static std::string error(const std::string& message) {
     return json{{"error", message}}.dump(-1, ' ', false, json::error_handler_t::replace);
   }
@@ -403,9 +529,13 @@ class Commander {
   const dds::ScaledClock& clock_;
   const std::uint32_t vessel_mmsi_, leader_mmsi_;
   const monitor::CommandLimits limits_;
+  service::AuditLog& audit_;
   std::mutex mutex_;
   SetpointWriter* writer_ = nullptr;
   std::uint64_t next_sequence_ = 1;
+  std::mutex logins_mutex_;
+  std::set<std::uint64_t> logins_;  ///< login ids answered (the newest kMaxLogins)
+  std::uint64_t next_login_ = 1;
 };
 
 /// The default --web-root: the build tree's site if it is there, else the installed one.
@@ -448,6 +578,7 @@ int run_monitor(int argc, char** argv) {
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
   service::FleetOptions fleet;
+  fleet.identity = "monitor";
   std::uint32_t leader_mmsi = kDefaultLeaderMmsi;
   std::uint32_t vessel_mmsi = kDefaultVesselMmsi;
   std::string status_out_path;
@@ -475,6 +606,7 @@ int run_monitor(int argc, char** argv) {
   std::size_t max_consoles = web_defaults.max_sse_clients;
   double http_write_timeout_s = web_defaults.write_timeout_s;
   std::string operator_token_file;
+  std::string audit_path;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -589,7 +721,9 @@ int run_monitor(int argc, char** argv) {
                  "File holding the operator token (trimmed, at least 16 printable characters) "
                  "that commands and acknowledgements must carry (Authorization: Bearer); "
                  "default: the environment variable ALONGSIDE_OPERATOR_TOKEN; neither: the "
-                 "console is read-only");
+                 "console is read-only; in a secured fleet the monitor's DDS identity must have "
+                 "the operator role too (only it may publish StationSetpoint), else read-only");
+  service::add_audit_option(app, audit_path);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -597,6 +731,15 @@ int run_monitor(int argc, char** argv) {
   }
 
   service::start_logging("alongside-monitor", fleet.log_level);
+
+  // The audit log of every operator login, command and acknowledgement (and their refusals).
+  std::unique_ptr<service::AuditLog> audit;
+  try {
+    audit = service::AuditLog::open(audit_path, "monitor", fleet.insecure ? "" : fleet.identity);
+  } catch (const std::runtime_error& e) {
+    spdlog::error("option rejected: --audit-log: {}", e.what());
+    return kBadInput;
+  }
 
   // ---- config ------------------------------------------------------------------------------
   const std::optional<sim::SimulationSetup> loaded =
@@ -681,7 +824,7 @@ int run_monitor(int argc, char** argv) {
         "--http off: the console is not served (operator token and --http-url-file ignored)");
   }
   Commander commander(*shared, clock, vessel_mmsi, leader_mmsi,
-                      monitor::CommandLimits{.min_distance_m = config.min_separation_m});
+                      monitor::CommandLimits{.min_distance_m = config.min_separation_m}, *audit);
   std::optional<monitor::WebServer> web;
   if (serve) {
     monitor::WebServerConfig wc;
@@ -694,15 +837,14 @@ int run_monitor(int argc, char** argv) {
     try {
       web.emplace(
           wc, [&commander](const monitor::PostRequest& r) { return commander.command(r); },
-          [&commander](const monitor::PostRequest& r) { return commander.ack(r); });
+          [&commander](const monitor::PostRequest& r) { return commander.ack(r); },
+          [&commander](const monitor::PostRequest& r) { return commander.login(r); });
+      web->set_refusal_hook([&commander](const monitor::PostRefusal& r) { commander.refused(r); });
       web->bind();
     } catch (const std::exception& e) {  // invalid_argument (config), runtime_error (bind)
       spdlog::error("option rejected: {}", e.what());
       return kBadInput;
     }
-    web->set_hello(
-        monitor::to_hello_json(config, monitor::HelloInfo{ALONGSIDE_VERSION, !token.has_value(),
-                                                          fleet.time_scale, loaded->scenario_id}));
   }
 
   spdlog::info(
@@ -712,7 +854,7 @@ int run_monitor(int argc, char** argv) {
       "reference_heading_offset_rad={} status_out={} status_period_s={} steady_from_s={} "
       "display={} stale_after_s={} min_separation_m={} cpa_min_m={} tcpa_max_s={} "
       "saturation_alarm_s={} alarm_hold_s={} max_vessels={} vessel_timeout_s={} http={} "
-      "web_root={} web_period_s={} max_consoles={} operator_token={} log_level={}",
+      "web_root={} web_period_s={} max_consoles={} operator_token={} audit_log={} log_level={}",
       scenario_arg, loaded->scenario_id, joined(overrides), fleet.domain, profiles_file,
       fleet.time_scale, epoch_unix_ns,
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", leader_mmsi, vessel_mmsi,
@@ -723,7 +865,7 @@ int run_monitor(int argc, char** argv) {
       config.effective_cpa_min_m(), tcpa_max_s, saturation_alarm_s, alarm_hold_s, max_vessels,
       vessel_timeout_s, web ? web->url() : std::string("off"), serve ? web_root : "none",
       web_period_s, max_consoles, token ? token->source : std::string("none (read-only)"),
-      fleet.log_level);
+      audit_path.empty() ? "none" : audit_path, fleet.log_level);
   if (web && !is_loopback(http_bind)) {
     spdlog::warn(
         "console bound to {} (--http-bind): reachable beyond this host; commands still need "
@@ -744,8 +886,10 @@ int run_monitor(int argc, char** argv) {
   monitor::AlarmLog alarm_log;
   std::uint64_t lines = 0;
   std::string stop_reason = "duration";
+  std::string security_text;  // the display's security line, once the participant is up
   const auto redraw = [&](const monitor::Snapshot& s) {
-    const std::string text = monitor::render_display(s, tty);
+    std::string text = monitor::render_display(s, tty);
+    if (!security_text.empty()) text = security_text + "\n" + text;
     if (tty) std::fputs("\x1b[H\x1b[2J", stdout);
     std::fputs(text.c_str(), stdout);
     if (!tty) std::fputc('\n', stdout);
@@ -760,28 +904,79 @@ int run_monitor(int argc, char** argv) {
     std::optional<CommandReader> command_in;
     std::optional<StatusReader> status_in;
     std::optional<SetpointReader> setpoint_in;
-    std::optional<SetpointWriter> setpoint_out;  // operator commands; only with a token
+    std::optional<SetpointWriter> setpoint_out;  // operator commands; token and role only
+    monitor::ConsoleAccess access;
     try {
       participant.emplace(participant_options);
+      // Operator commands only from a participant whose permissions allow StationSetpoint.
+      access = monitor::console_access(participant->secure(), participant->identity(),
+                                       participant->role(), token.has_value());
+      // Secure: every partition ("*"); setpoints into the vessel's partition.
+      const dds::Partitions all = participant->partition("*");
       position_in.emplace(*participant, service::topics::kPositionReport,
-                          "fleet_position_report_reader", shared->handler<dds::PositionReport>());
+                          "fleet_position_report_reader", all,
+                          shared->handler<dds::PositionReport>());
       static_in.emplace(*participant, service::topics::kStaticVoyageData,
-                        "static_voyage_data_reader", shared->handler<dds::StaticVoyageData>());
-      own_in.emplace(*participant, service::topics::kOwnShipState, "own_ship_state_reader",
+                        "static_voyage_data_reader", all, shared->handler<dds::StaticVoyageData>());
+      own_in.emplace(*participant, service::topics::kOwnShipState, "own_ship_state_reader", all,
                      shared->handler<dds::OwnShipState>());
       command_in.emplace(*participant, service::topics::kThrustCommand, "thrust_command_reader",
-                         shared->handler<dds::ThrustCommand>());
+                         all, shared->handler<dds::ThrustCommand>());
       status_in.emplace(*participant, service::topics::kCoordinationStatus,
-                        "coordination_status_reader", shared->handler<dds::CoordinationStatus>());
+                        "coordination_status_reader", all,
+                        shared->handler<dds::CoordinationStatus>());
       setpoint_in.emplace(*participant, service::topics::kStationSetpoint,
-                          "station_setpoint_reader", shared->handler<dds::StationSetpoint>());
-      if (web && token) {
+                          "station_setpoint_reader", all, shared->handler<dds::StationSetpoint>());
+      if (web && access.operator_allowed) {
         setpoint_out.emplace(*participant, service::topics::kStationSetpoint,
-                             "station_setpoint_writer");
+                             "station_setpoint_writer",
+                             participant->partition(dds::ship_partition(vessel_mmsi)));
       }
     } catch (const dds::DdsError& e) {
       spdlog::error("dds start failed: {}", e.what());
       return kBadInput;
+    }
+    monitor::SecurityStatus sec;
+    sec.secure = participant->secure();
+    sec.identity = participant->identity();
+    sec.role = participant->role();
+    if (sec.secure) {
+      try {  // checked already by the participant: subject and end of validity for the console
+        const security::IdentityFiles files =
+            security::check_identity(fleet.security_dir, sec.identity);
+        sec.subject = files.subject;
+        sec.not_after_utc = files.not_after_utc;
+      } catch (const std::exception& e) {
+        spdlog::warn("security: identity details not read: {}", e.what());
+      }
+    }
+    security_text = monitor::security_line(sec, access.read_only_reason, tty);
+    if (sec.secure) {
+      spdlog::info("console security: secured identity={} role={} subject=\"{}\" not_after={}",
+                   sec.identity, sec.role, sec.subject, sec.not_after_utc);
+    } else {
+      spdlog::warn("console security: INSECURE (shown in red on the console): {}",
+                   monitor::kInsecureWarning);
+    }
+    if (web) {
+      if (access.role_refused) {
+        spdlog::warn(
+            "console read-only: {} (only the {} role may publish StationSetpoint); no "
+            "StationSetpoint writer, every login and command refused{}",
+            access.read_only_reason, monitor::kOperatorRole,
+            token ? " (the operator token is ignored)" : "");
+      } else if (!access.operator_allowed) {
+        spdlog::info("console read-only: {}", access.read_only_reason);
+      }
+      if (!access.operator_allowed) web->set_read_only(access.read_only_reason);
+      monitor::HelloInfo hello;
+      hello.version = ALONGSIDE_VERSION;
+      hello.read_only = !access.operator_allowed;
+      hello.time_scale = fleet.time_scale;
+      hello.scenario_id = loaded->scenario_id;
+      hello.read_only_reason = access.read_only_reason;
+      hello.security = sec;
+      web->set_hello(monitor::to_hello_json(config, hello));
     }
     // The commander writes through setpoint_out until this guard goes (before the writer does,
     // waiting for a write in progress), whichever way the block is left.
@@ -813,7 +1008,7 @@ int run_monitor(int argc, char** argv) {
         return kBadInput;
       }
       spdlog::info("console listening url={} web_root={} read_only={}", web->url(), web_root,
-                   !token.has_value());
+                   !access.operator_allowed);
       if (!http_url_file.empty()) {
         if (const std::string err = write_file_atomically(http_url_file, web->url() + "\n");
             !err.empty()) {

@@ -290,4 +290,22 @@ Authorization authorize(std::string_view header, const std::optional<std::string
   return constant_time_equal(*token, presented) ? Authorization::kOk : Authorization::kWrong;
 }
 
+ConsoleAccess console_access(bool secure, std::string_view identity, std::string_view role,
+                             bool has_token) {
+  ConsoleAccess a;
+  if (secure && role != kOperatorRole) {
+    a.role_refused = true;
+    a.read_only_reason = "this monitor's identity '" + std::string(identity) + "' has role " +
+                         (role.empty() ? std::string("(none)") : std::string(role)) + ", not " +
+                         std::string(kOperatorRole);
+    return a;
+  }
+  if (!has_token) {
+    a.read_only_reason = std::string(kNoTokenReason);
+    return a;
+  }
+  a.operator_allowed = true;
+  return a;
+}
+
 }  // namespace alongside::monitor

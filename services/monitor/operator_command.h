@@ -131,4 +131,32 @@ enum class Authorization : std::uint8_t {
 Authorization authorize(std::string_view authorization_header,
                         const std::optional<std::string>& token);
 
+// ---- operator access and the DDS role (issue 9) ------------------------------------------------
+
+/// The DDS Security role whose permissions allow publishing StationSetpoint
+/// (deploy/security/make-pki.sh): only a monitor running as it may take operator commands.
+inline constexpr std::string_view kOperatorRole = "operator";
+/// Why a console without a token is read-only.
+inline constexpr std::string_view kNoTokenReason = "the monitor has no operator token configured";
+
+/// Whether the console takes operator logins and commands, and why not.
+struct ConsoleAccess {
+  /// A token is configured and the participant may publish StationSetpoint (insecure, or
+  /// secure with role kOperatorRole): the setpoint writer is made, logins and commands are
+  /// checked against the token.
+  bool operator_allowed = false;
+  /// Read-only because of the DDS role (a configured token is then ignored).
+  bool role_refused = false;
+  /// Why read-only ("" when operator_allowed): kNoTokenReason, or "this monitor's identity
+  /// 'observer' has role observer, not operator".
+  std::string read_only_reason;
+};
+
+/// The console's access from the participant's security (dds::Participant::secure(),
+/// identity(), role()) and whether an operator token is configured. Insecure: the token alone
+/// decides (today's behaviour; the console shows the insecure mode in red). Secure: the role
+/// must be kOperatorRole, else read-only whatever the token, the role named in the reason.
+ConsoleAccess console_access(bool secure, std::string_view identity, std::string_view role,
+                             bool has_token);
+
 }  // namespace alongside::monitor

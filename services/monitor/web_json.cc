@@ -15,6 +15,42 @@ using json_parts::or_null;
 
 std::string_view ais_class_name(ais::AisClass c) { return c == ais::AisClass::kB ? "B" : "A"; }
 
+namespace {
+
+json security_object(const SecurityStatus& s) {
+  const auto text_or_null = [](const std::string& v) {
+    return v.empty() ? json(nullptr) : json(v);
+  };
+  json j = {{"mode", s.secure ? "secured" : "insecure"},
+            {"identity", s.secure ? text_or_null(s.identity) : json(nullptr)},
+            {"role", s.secure ? text_or_null(s.role) : json(nullptr)},
+            {"subject", s.secure ? text_or_null(s.subject) : json(nullptr)},
+            {"not_after", s.secure ? text_or_null(s.not_after_utc) : json(nullptr)}};
+  if (!s.secure) j["warning"] = std::string(kInsecureWarning);
+  return j;
+}
+
+}  // namespace
+
+std::string to_security_json(const SecurityStatus& s) {
+  return security_object(s).dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+std::string security_line(const SecurityStatus& s, std::string_view read_only_reason, bool ansi) {
+  std::string line;
+  if (!s.secure) {
+    line = fmt::format("security: {}", kInsecureWarning);
+    if (ansi) line = "\x1b[1;41;97m" + line + "\x1b[0m";
+  } else {
+    line = fmt::format("security: secured identity={} role={}", s.identity,
+                       s.role.empty() ? "(none)" : s.role);
+    if (!s.not_after_utc.empty()) line += fmt::format(" valid_until={}", s.not_after_utc);
+  }
+  line += read_only_reason.empty() ? std::string(" | console: operator commands on")
+                                   : fmt::format(" | console read-only: {}", read_only_reason);
+  return line;
+}
+
 std::string to_hello_json(const MonitorConfig& config, const HelloInfo& info) {
   json hulls = json::object();
   for (const auto& [mmsi, hull] : config.hulls) {
@@ -23,6 +59,9 @@ std::string to_hello_json(const MonitorConfig& config, const HelloInfo& info) {
   json j = {{"type", "hello"},
             {"version", info.version},
             {"read_only", info.read_only},
+            {"read_only_reason",
+             info.read_only_reason.empty() ? json(nullptr) : json(info.read_only_reason)},
+            {"security", security_object(info.security)},
             {"time_scale", info.time_scale},
             {"origin",
              {{"lat_deg", config.origin.latitude_deg}, {"lon_deg", config.origin.longitude_deg}}},

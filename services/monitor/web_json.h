@@ -3,7 +3,9 @@
 // the HTTP server sends on /api/hello, /api/state, /api/fleet and as SSE events. SI units and
 // radians; AIS 'not available' is null. No HTTP here: the shell (main.cc) serves the strings.
 //
-//   hello  {type, version, read_only, time_scale, origin {lat_deg, lon_deg}, leader_mmsi,
+//   hello  {type, version, read_only, read_only_reason (string | null), security {mode
+//           "secured" | "insecure", identity, role, subject, not_after (string | null), warning
+//           (insecure only)}, time_scale, origin {lat_deg, lon_deg}, leader_mmsi,
 //           vessel_mmsi, scenario, min_separation_m, thrust_limits {surge_n, sway_n, yaw_nm},
 //           hulls {"MMSI": {length_m, beam_m}}, cpa {min_m (the effective one), tcpa_max_s},
 //           saturation_alarm_s}
@@ -23,12 +25,36 @@
 
 namespace alongside::monitor {
 
+/// The monitor's DDS participant's security (dds::Participant::secure(), identity(), role();
+/// subject and not_after from security::check_identity when known).
+struct SecurityStatus {
+  bool secure = false;
+  std::string identity;       ///< "" when insecure
+  std::string role;           ///< "" when insecure
+  std::string subject;        ///< the certificate's subject (RFC 2253); "" if not known
+  std::string not_after_utc;  ///< ISO 8601 UTC; "" if not known
+};
+
+/// What the console and the terminal say about an insecure participant.
+inline constexpr std::string_view kInsecureWarning =
+    "INSECURE \u2014 DDS Security is off: anyone on the network can read, pose as a ship or "
+    "command one";
+
+/// The `security` object: {mode "secured" | "insecure", identity, role, subject, not_after
+/// (null when not known or insecure), warning (kInsecureWarning; insecure only)}.
+std::string to_security_json(const SecurityStatus& s);
+/// One line for the terminal: "security: secured identity=monitor role=operator ..." or
+/// "security: INSECURE -- ..." (in red with `ansi`), with the console's read-only reason.
+std::string security_line(const SecurityStatus& s, std::string_view read_only_reason, bool ansi);
+
 /// What the shell knows and the core does not.
 struct HelloInfo {
   std::string version;
-  bool read_only = true;  ///< no operator token configured
+  bool read_only = true;  ///< no operator commands (no token, or not the operator role)
   double time_scale = 1.0;
   std::string scenario_id;
+  std::string read_only_reason;  ///< why read-only (ConsoleAccess); "" -> null
+  SecurityStatus security;
 };
 
 std::string to_hello_json(const MonitorConfig& config, const HelloInfo& info);

@@ -281,10 +281,12 @@ class WebServer::RefusalLog {
 
 // ---- WebServer ----------------------------------------------------------------------------------
 
-WebServer::WebServer(WebServerConfig config, PostHandler command, PostHandler ack)
+WebServer::WebServer(WebServerConfig config, PostHandler command, PostHandler ack,
+                     PostHandler login)
     : config_(std::move(config)),
       command_(std::move(command)),
       ack_(std::move(ack)),
+      login_(std::move(login)),
       server_(std::make_unique<httplib::Server>()),
       refusal_log_(std::make_unique<RefusalLog>()) {
   check(config_);
@@ -473,41 +475,56 @@ void WebServer::install_routes() {
   // to us, so a chunked body is cut at max_body_bytes; httplib's own reading bounds only a
   // Content-Length) and plain (a request without one).
   const std::size_t max_body = config_.max_body_bytes;
-  const auto post = [this, refuse, json_reply, max_body](const PostHandler* handler) {
-    const auto serve_post = [this, refuse, json_reply, max_body, handler](
+  const auto post = [this, refuse, json_reply, max_body](const std::string& path,
+                                                         const PostHandler* handler) {
+    const auto serve_post = [this, refuse, json_reply, max_body, handler, path](
                                 const httplib::Request& req, httplib::Response& res,
                                 const httplib::ContentReader* reader) {
+      const std::string login_id = printable(req.get_header_value("X-Alongside-Login"), 32);
+      // A refusal of the server's own: the answer, and the hook (the audit log).
+      const auto refuse_post = [&](int status, const char* reason, const std::string& message) {
+        refuse(res, status, message);
+        if (refusal_hook_) {
+          refusal_hook_(PostRefusal{path, client_of(req), login_id, status, reason, message});
+        }
+      };
       switch (authorize(req.get_header_value("Authorization"), config_.operator_token)) {
         case Authorization::kOk:
           break;
         case Authorization::kReadOnly:
           if (reader) discard_body(req, *reader, max_body);
-          refuse(res, 403, "read-only console: the monitor has no operator token");
+          refuse_post(403, "read_only", "read-only console: " + config_.read_only_reason);
           return;
         case Authorization::kMissing:
           if (reader) discard_body(req, *reader, max_body);
           res.set_header("WWW-Authenticate", "Bearer");
-          refuse(res, 401, "operator token required (Authorization: Bearer <token>)");
+          refuse_post(401, "no_token", "operator token required (Authorization: Bearer <token>)");
           return;
         case Authorization::kWrong:
           if (reader) discard_body(req, *reader, max_body);
-          refuse(res, 403, "wrong operator token");
+          refuse_post(403, "wrong_token", "wrong operator token");
           return;
       }
       const std::string media = media_type(req);
       if (media != kJson) {
         if (reader) discard_body(req, *reader, max_body);
-        refuse(res, 415,
-               "Content-Type " + (media.empty() ? std::string("missing") : "\"" + media + "\"") +
-                   ": expected application/json");
+        refuse_post(415, "not_json",
+                    "Content-Type " +
+                        (media.empty() ? std::string("missing") : "\"" + media + "\"") +
+                        ": expected application/json");
         return;
       }
       std::string body = req.body;  // without a reader: empty (httplib read none)
       if (reader && !read_body(req, *reader, max_body, body)) {
-        refuse(res, 413, "body larger than " + std::to_string(max_body) + " bytes");
+        refuse_post(413, "body_too_large",
+                    "body larger than " + std::to_string(max_body) + " bytes");
         return;
       }
-      const Reply reply = (*handler)(PostRequest{client_of(req), body});
+      if (!*handler) {  // login without a handler: the token passed
+        json_reply(res, 200, R"({"ok":true})");
+        return;
+      }
+      const Reply reply = (*handler)(PostRequest{client_of(req), body, login_id});
       json_reply(res, reply.status, reply.json);
     };
     return std::pair{
@@ -519,8 +536,9 @@ void WebServer::install_routes() {
         })};
   };
   for (const auto& [path, handler] :
-       {std::pair{"/api/command", &command_}, std::pair{"/api/alarms/ack", &ack_}}) {
-    const auto [with_body, without_body] = post(handler);
+       {std::pair{"/api/command", &command_}, std::pair{"/api/alarms/ack", &ack_},
+        std::pair{"/api/login", &login_}}) {
+    const auto [with_body, without_body] = post(path, handler);
     s.Post(path, with_body);
     s.Post(path, without_body);
   }
@@ -531,7 +549,9 @@ void WebServer::install_routes() {
         path == "/api/events") {
       return "GET, HEAD";
     }
-    if (path == "/api/command" || path == "/api/alarms/ack") return "POST";
+    if (path == "/api/command" || path == "/api/alarms/ack" || path == "/api/login") {
+      return "POST";
+    }
     if (path.rfind("/api/", 0) == 0) return {};
     if (path == "/") return "GET, HEAD";
     const fs::path rel = fs::path(path).relative_path();
@@ -560,6 +580,7 @@ void WebServer::install_routes() {
       };
   s.Get("/api/command", other_method);
   s.Get("/api/alarms/ack", other_method);
+  s.Get("/api/login", other_method);
   s.Post(".*", other_method_with_body);
   s.Put(".*", other_method_with_body);
   s.Patch(".*", other_method_with_body);
@@ -696,6 +717,17 @@ std::string WebServer::url() const {
   const bool v6 = config_.bind_host.find(':') != std::string::npos;
   return "http://" + (v6 ? "[" + config_.bind_host + "]" : config_.bind_host) + ":" +
          std::to_string(port_) + "/";
+}
+
+void WebServer::set_read_only(std::string reason) {
+  if (started_) throw std::logic_error("WebServer::set_read_only after start()");
+  config_.operator_token.reset();
+  config_.read_only_reason = std::move(reason);
+}
+
+void WebServer::set_refusal_hook(RefusalHook hook) {
+  if (started_) throw std::logic_error("WebServer::set_refusal_hook after start()");
+  refusal_hook_ = std::move(hook);
 }
 
 void WebServer::set_hello(std::string json) {

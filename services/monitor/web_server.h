@@ -10,13 +10,16 @@
 //   GET  /api/events                 SSE: "retry:" line, event hello, the newest state and
 //                                    fleet, then every published state and fleet; a comment
 //                                    line (": heartbeat") after heartbeat_s without an event
-//   POST /api/command, /api/alarms/ack   Content-Type application/json, at most max_body_bytes,
-//                                    Authorization: Bearer <token>; then the handler
+//   POST /api/command, /api/alarms/ack, /api/login   Content-Type application/json, at most
+//                                    max_body_bytes, Authorization: Bearer <token>; then the
+//                                    handler (login without one: 200 {"ok": true}). The header
+//                                    X-Alongside-Login (the id a login answered) is passed on.
 // Refusals: 401 no token, 403 wrong token or read-only, 404 unknown path, 405 known path with a
 // wrong method, 413 body too large, 415 not JSON, 503 too many event streams; each with a JSON
 // body {"error": "..."} and a warn log line (client address, method, path, status, reason) at a
 // limited rate (a burst of kRefusalLogBurst, then kRefusalLogPerS per second; what was not
-// logged is counted in the next line).
+// logged is counted in the next line). A POST the server refuses itself (token, content type,
+// size) is also handed to the refusal hook (the monitor's audit log), never rate-limited.
 //
 // Threads: httplib's accept loop on a thread of its own, and a pool of worker_threads workers
 // (new_task_queue) that serve one connection each at a time. An SSE stream holds its worker for
@@ -58,6 +61,8 @@ struct WebServerConfig {
   std::filesystem::path web_root;       ///< the site directory; must hold index.html
   /// The operator token; nullopt: read-only (403 for every POST).
   std::optional<std::string> operator_token;
+  /// Why the console is read-only when there is no token (the 403's "read-only console: ...").
+  std::string read_only_reason = "the monitor has no operator token configured";
   std::size_t max_body_bytes = 4096;  ///< larger POST bodies get 413
   std::size_t max_sse_clients = 16;   ///< more concurrent /api/events streams get 503
   std::size_t sse_queue_events = 64;  ///< events queued per stream before the oldest is dropped
@@ -83,7 +88,18 @@ void check(const WebServerConfig& config);
 struct PostRequest {
   std::string client;  ///< "address:port" of the peer
   std::string body;
+  std::string login_id;  ///< the X-Alongside-Login header (printable, at most 32), "" if none
 };
+/// A POST the server refused before any handler (for the audit log).
+struct PostRefusal {
+  std::string path;      ///< "/api/command", "/api/alarms/ack" or "/api/login"
+  std::string client;    ///< "address:port"
+  std::string login_id;  ///< as in PostRequest
+  int status = 0;        ///< 401, 403, 413, 415
+  std::string reason;    ///< "no_token", "wrong_token", "read_only", "not_json", "body_too_large"
+  std::string message;   ///< the refusal's error text
+};
+using RefusalHook = std::function<void(const PostRefusal&)>;
 /// A handler's answer: the status and a JSON body.
 struct Reply {
   int status = 200;
@@ -107,7 +123,8 @@ struct WebServerStats {
 class WebServer {
  public:
   /// @throws std::invalid_argument (check()).
-  WebServer(WebServerConfig config, PostHandler command, PostHandler ack);
+  /// @param login POST /api/login once the token passed (empty: 200 {"ok": true}).
+  WebServer(WebServerConfig config, PostHandler command, PostHandler ack, PostHandler login = {});
   ~WebServer();
   WebServer(const WebServer&) = delete;
   WebServer& operator=(const WebServer&) = delete;
@@ -125,6 +142,11 @@ class WebServer {
   int port() const { return port_; }
   /// "http://HOST:PORT/" ([HOST] for IPv6) after bind().
   std::string url() const;
+
+  /// Makes the console read-only for `reason` (drops the token): before start() only.
+  void set_read_only(std::string reason);
+  /// Called (on a worker thread) for every POST the server refuses itself; before start().
+  void set_refusal_hook(RefusalHook hook);
 
   /// The hello object (once, before start(); each new stream begins with it).
   void set_hello(std::string json);
@@ -148,7 +170,8 @@ class WebServer {
   std::shared_ptr<const Event> newest(std::shared_ptr<const Event> WebServer::*slot) const;
 
   WebServerConfig config_;
-  PostHandler command_, ack_;
+  PostHandler command_, ack_, login_;
+  RefusalHook refusal_hook_;
   std::unique_ptr<httplib::Server> server_;
   std::unique_ptr<RefusalLog> refusal_log_;
   std::thread listener_;

@@ -85,6 +85,7 @@ int run_record(int argc, char** argv) {
       "messages with receive and source times, plus Foxglove LocationFix and SceneUpdate "
       "channels), crash-safe, with rotation by size or time."};
   service::FleetOptions fleet;
+  fleet.identity = "recorder";
   std::string out_path;
   std::vector<std::string> topic_names;
   double rotate_mb = 0.0;
@@ -279,6 +280,7 @@ int run_record(int argc, char** argv) {
         const record::TopicInfo& t = record::topic_info(topic);
         reader.emplace(
             *participant, std::string(t.dds_topic), reader_profile(t),
+            participant->partition("*"),  // secure: every partition
             [&rec, &clock](const auto& msg) { rec->on_sample(msg, clock.now_unix_ns()); });
         reader_stats[std::string(record::short_name(t))] = &reader->stats();
       };

@@ -146,6 +146,11 @@ int run_replay(int argc, char** argv) {
                  "a follower) or ais_traffic_writer (AIS traffic)")
       ->check(CLI::IsMember({"position_report_writer", "ais_traffic_writer"}))
       ->capture_default_str();
+  std::string partition;
+  app.add_option("--partition", partition,
+                 "DDS Security: the partition every writer publishes in (e.g. mmsi.257000001, "
+                 "which only an identity authorised for that ship may use; docs/security.md). "
+                 "Insecure: ignored (the default partition)");
   service::add_fleet_options(app, fleet, ALONGSIDE_DEFAULT_PROFILES_FILE);
   service::read_fleet_environment(app);
   try {
@@ -224,7 +229,8 @@ int run_replay(int argc, char** argv) {
       for (const replay::Event& e : events) used[static_cast<std::size_t>(e.topic)] = true;
       const auto open = [&](auto& writer, record::Topic topic, const std::string& profile) {
         if (!used[static_cast<std::size_t>(topic)]) return;
-        writer.emplace(*participant, std::string(record::topic_info(topic).dds_topic), profile);
+        writer.emplace(*participant, std::string(record::topic_info(topic).dds_topic), profile,
+                       partition.empty() ? dds::Partitions{} : participant->partition(partition));
         auto* w = &*writer;
         wait_match.push_back(
             [w, n = wait_readers](std::chrono::milliseconds t) { return w->wait_for_match(t, n); });

@@ -107,6 +107,7 @@ int run_traffic(int argc, char** argv) {
   traffic::TrafficOptions o;
   o.avoid_mmsi = {service::kDefaultLeaderMmsi, service::kDefaultVesselMmsi};
   service::FleetOptions fleet;
+  fleet.identity = "traffic";
   double rate_hz = 1.0;
   double static_period_s = 360.0;
   std::size_t vessels = o.vessels;
@@ -220,8 +221,10 @@ int run_traffic(int argc, char** argv) {
     std::optional<StaticWriter> static_out;
     try {
       participant.emplace(dds_start->options);
-      position_out.emplace(*participant, kPositionTopic, "ais_traffic_writer");
-      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer");
+      // Secure: the "traffic" partition; traffic never publishes in a fleet ship's partition.
+      const dds::Partitions part = participant->partition("traffic");
+      position_out.emplace(*participant, kPositionTopic, "ais_traffic_writer", part);
+      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer", part);
     } catch (const dds::DdsError& e) {
       spdlog::error("dds start failed: {}", e.what());
       return kBadInput;

@@ -13,7 +13,8 @@
 //   alongside-vessel [--config SCENARIO] [--set path=value ...] [--domain N] [--profiles FILE]
 //                    [--time-scale X] [--rate-hz HZ] [--duration-s S] [--mmsi N] [--name S]
 //                    [--call-sign S] [--origin-lat-deg D] [--origin-lon-deg D]
-//                    [--command-timeout-s S] [--epoch-unix-ns NS] [--log-level L]
+//                    [--command-timeout-s S] [--epoch-unix-ns NS] [--audit-log FILE]
+//                    [--log-level L]
 //
 // A thin shell (style.md): config -> VesselTwin (the follower part of the scenario: model,
 // initial state, thrust limits, current and force bias, integrated as sim::run integrates its
@@ -29,9 +30,18 @@
 // (under way using engine) while it lasts. OwnShipState has no alarm field; the IDL is
 // unchanged.
 //
+// Audit (issue 9, docs/security.md): --audit-log FILE (JSON lines, services/common/audit.h;
+// default under alongside-fleet $ALONGSIDE_LOG_DIR/$ALONGSIDE_PROCESS_NAME.audit.jsonl) gets every
+// command offered, with its origin (the DDS writer's GUID): "command_applied" (detail: tau,
+// follower_id, valid_for_ns) or "command_rejected" (reason: vessel::verdict_name, e.g. old,
+// expired, other_follower, other_mmsi); and "command_origin_changed" (origin: the new writer,
+// detail: the old one) when the applied commands' writer changes -- a new follower took command
+// -- which is also warned. Its path is in the start line, the lines written / failed in the last;
+// one that cannot be opened is a start error.
+//
 // Exit codes: 0 finished (--duration-s reached) or stopped by SIGINT/SIGTERM; 1 bad command
-// line, scenario or identity, or DDS failed at start (the message names what); 2 the vessel's
-// state became non-finite.
+// line, scenario or identity, the audit log cannot be opened, or DDS failed at start (the
+// message names what); 2 the vessel's state became non-finite.
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -45,6 +55,7 @@
 #include <cstdint>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -63,6 +74,7 @@
 #include "common/sim/scenario_setup.h"
 #include "idl/alongside.h"
 #include "idl/alongsidePubSubTypes.h"
+#include "services/common/audit.h"
 #include "services/common/dds_setup.h"
 #include "services/common/fleet.h"
 #include "services/vessel/vessel_core.h"
@@ -118,7 +130,76 @@ struct Shared {
   std::ofstream latency_log;
   std::int64_t last_logged_report_ns = 0;
   std::uint64_t latency_rows = 0;
+  /// The writer of the applied commands (a change: a new follower took command).
+  vessel::CommandOrigin origin;
 };
+
+/// Logs what offer() did with command c (latency row, second follower, drop bursts); under
+/// shared.mutex.
+void judge_command(Shared& shared, const ais::ThrustCommand& c, vessel::CommandVerdict v,
+                   std::chrono::system_clock::time_point arrival, std::int64_t now_ns,
+                   const dds::ScaledClock& clock, std::int64_t epoch_unix_ns) {
+  if (v == vessel::CommandVerdict::kAccepted) {
+    for (bool& b : shared.in_burst) b = false;
+    // The first command computed with a new leader report: report source time (scenario
+    // time, Unix ns) -> the wall instant it happened -> arrival here.
+    if (shared.latency_log.is_open() && c.leader_report_time_ns > 0 &&
+        c.leader_report_time_ns != shared.last_logged_report_ns) {
+      shared.last_logged_report_ns = c.leader_report_time_ns;
+      const auto report_wall = clock.wall_time_of(c.leader_report_time_ns - epoch_unix_ns);
+      const std::int64_t latency_ns =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(arrival - report_wall).count();
+      shared.latency_log << c.sequence_number << ',' << c.leader_report_time_ns << ','
+                         << c.source_time_ns << ','
+                         << std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                arrival.time_since_epoch())
+                                .count()
+                         << ',' << latency_ns << '\n';
+      ++shared.latency_rows;
+    }
+    return;
+  }
+  if (v == vessel::CommandVerdict::kOtherFollower) {
+    auto& seen = shared.other_followers;
+    if (std::find(seen.begin(), seen.end(), c.follower_id) == seen.end()) {
+      seen.push_back(c.follower_id);
+      spdlog::error(
+          "second follower commanding vessel_mmsi={} follower_id={} in_command_follower_id={} "
+          "(its commands are refused while the one in command is fresh)",
+          c.vessel_mmsi, c.follower_id, shared.twin->command()->follower_id);
+    }
+    return;
+  }
+  bool& in_burst = shared.in_burst[static_cast<int>(v)];
+  if (in_burst) return;
+  in_burst = true;
+  const vessel::CommandCounts& n = shared.twin->counts();
+  spdlog::warn(
+      "command dropped reason={} vessel_mmsi={} follower_id={} sequence_number={} "
+      "source_time_ns={} valid_for_ns={} now_t_s={:.3f} dropped_total={} (logged once per "
+      "burst)",
+      vessel::verdict_name(v), c.vessel_mmsi, c.follower_id, c.sequence_number, c.source_time_ns,
+      c.valid_for_ns, static_cast<double>(now_ns) * 1e-9, n.dropped());
+}
+
+/// The audit record of a command offered to the twin.
+service::AuditRecord command_record(const ais::ThrustCommand& c, vessel::CommandVerdict v,
+                                    const dds::SampleOrigin& origin, std::int64_t now_ns) {
+  const bool applied = v == vessel::CommandVerdict::kAccepted;
+  return service::AuditRecord{
+      .event = applied ? "command_applied" : "command_rejected",
+      .topic = kCommandTopic,
+      .mmsi = c.vessel_mmsi,
+      .sequence_number = c.sequence_number,
+      .source_time_ns = c.source_time_ns,
+      .reason = applied ? std::string() : std::string(vessel::verdict_name(v)),
+      .origin = origin.writer_guid,
+      .detail = fmt::format(
+          "tau_x_n={:.6g} tau_y_n={:.6g} tau_n_nm={:.6g} follower_id={} valid_for_ns={} "
+          "now_t_s={:.3f}",
+          c.force_x_n, c.force_y_n, c.moment_z_nm, c.follower_id, c.valid_for_ns,
+          static_cast<double>(now_ns) * 1e-9)};
+}
 
 }  // namespace
 
@@ -131,6 +212,7 @@ int run_vessel(int argc, char** argv) {
   std::string scenario_arg = "t5.1";
   std::vector<std::string> overrides;
   service::FleetOptions fleet;
+  fleet.identity = "vessel";
   double rate_hz = 50.0;
   std::uint32_t mmsi = kDefaultMmsi;
   std::string name = "ALONGSIDE SUPPLY";
@@ -139,6 +221,7 @@ int run_vessel(int argc, char** argv) {
   std::string latency_log_path;
   double ramp_down_s = 1.0;
   double commit_lag_ms = 50.0;
+  std::string audit_log_path;
 
   app.add_option("--config", scenario_arg,
                  "Scenario: builtin id (" + joined(config::builtin_scenario_ids()) +
@@ -184,6 +267,7 @@ int run_vessel(int argc, char** argv) {
                  "to the tick)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
+  service::add_audit_option(app, audit_log_path);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -215,6 +299,13 @@ int run_vessel(int argc, char** argv) {
     shared.latency_log << "sequence_number,leader_report_time_ns,command_source_time_ns,"
                           "arrival_unix_ns,report_to_arrival_wall_ns\n";
   }
+  std::unique_ptr<service::AuditLog> audit;
+  try {
+    audit = service::AuditLog::open(audit_log_path, "vessel", fleet.identity);
+  } catch (const std::exception& e) {
+    spdlog::error("start failed: --audit-log: {}", e.what());
+    return kBadInput;
+  }
   std::optional<ais::LocalNedFrame> frame;
   try {
     frame.emplace(ais::GeoPoint{fleet.origin_lat_deg, fleet.origin_lon_deg});
@@ -240,13 +331,13 @@ int run_vessel(int argc, char** argv) {
       "time_scale={} rate_hz={} period_ns={} duration_s={} plant_rate_hz={} mmsi={} name=\"{}\" "
       "call_sign=\"{}\" origin_lat_deg={} origin_lon_deg={} command_timeout_s={} "
       "epoch_unix_ns={} thrust_limits={} command_topic={} state_topic={} static_topic={} "
-      "log_level={}",
+      "audit_log={} log_level={}",
       scenario_arg, setup.scenario_id, joined(overrides), fleet.domain, profiles_file,
       participant_options.profile, fleet.time_scale, rate_hz, period_ns,
       duration_s > 0.0 ? std::to_string(duration_s) : "until_signalled", setup.plant_rate_hz, mmsi,
       name, call_sign, fleet.origin_lat_deg, fleet.origin_lon_deg, command_timeout_s, epoch_unix_ns,
       setup.follower_thrust_limits ? "enabled" : "disabled", kCommandTopic, kStateTopic,
-      kStaticTopic, fleet.log_level);
+      kStaticTopic, audit_log_path.empty() ? "none" : audit_log_path, fleet.log_level);
 
   service::install_signal_handlers();
 
@@ -263,53 +354,42 @@ int run_vessel(int argc, char** argv) {
   }
   {
     // Judges every command on the Fast DDS listener thread, under the shared mutex.
-    auto on_command = [&shared, &clock, epoch_unix_ns](const dds::ThrustCommand& msg) {
+    // The audit lines are written after the mutex is released.
+    auto on_command = [&shared, &clock, &audit, epoch_unix_ns](const dds::ThrustCommand& msg,
+                                                               const dds::SampleOrigin& origin) {
       const ais::ThrustCommand c = dds::to_plain(msg);
       const auto arrival = std::chrono::system_clock::now();
       const std::int64_t now_ns = clock->now_ns();
-      std::lock_guard<std::mutex> lock(shared.mutex);
-      const vessel::CommandVerdict v = shared.twin->offer(c, now_ns);
-      if (v == vessel::CommandVerdict::kAccepted) {
-        for (bool& b : shared.in_burst) b = false;
-        // The first command computed with a new leader report: report source time (scenario
-        // time, Unix ns) -> the wall instant it happened -> arrival here.
-        if (shared.latency_log.is_open() && c.leader_report_time_ns > 0 &&
-            c.leader_report_time_ns != shared.last_logged_report_ns) {
-          shared.last_logged_report_ns = c.leader_report_time_ns;
-          const auto report_wall = clock->wall_time_of(c.leader_report_time_ns - epoch_unix_ns);
-          const std::int64_t latency_ns =
-              std::chrono::duration_cast<std::chrono::nanoseconds>(arrival - report_wall).count();
-          shared.latency_log << c.sequence_number << ',' << c.leader_report_time_ns << ','
-                             << c.source_time_ns << ','
-                             << std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                    arrival.time_since_epoch())
-                                    .count()
-                             << ',' << latency_ns << '\n';
-          ++shared.latency_rows;
+      std::optional<std::string> previous_origin;
+      vessel::CommandVerdict v = vessel::CommandVerdict::kAccepted;
+      {
+        std::lock_guard<std::mutex> lock(shared.mutex);
+        v = shared.twin->offer(c, now_ns);
+        if (v == vessel::CommandVerdict::kAccepted) {
+          previous_origin = shared.origin.on_applied(origin.writer_guid);
+          if (previous_origin) {
+            spdlog::warn(
+                "command origin changed vessel_mmsi={} follower_id={} sequence_number={} "
+                "from={} to={} (a new writer is in command)",
+                c.vessel_mmsi, c.follower_id, c.sequence_number, *previous_origin,
+                origin.writer_guid);
+          }
         }
-        return;
+        judge_command(shared, c, v, arrival, now_ns, *clock, epoch_unix_ns);
       }
-      if (v == vessel::CommandVerdict::kOtherFollower) {
-        auto& seen = shared.other_followers;
-        if (std::find(seen.begin(), seen.end(), c.follower_id) == seen.end()) {
-          seen.push_back(c.follower_id);
-          spdlog::error(
-              "second follower commanding vessel_mmsi={} follower_id={} in_command_follower_id={} "
-              "(its commands are refused while the one in command is fresh)",
-              c.vessel_mmsi, c.follower_id, shared.twin->command()->follower_id);
-        }
-        return;
+      if (previous_origin) {
+        audit->write(service::AuditRecord{.event = "command_origin_changed",
+                                          .topic = kCommandTopic,
+                                          .mmsi = c.vessel_mmsi,
+                                          .sequence_number = c.sequence_number,
+                                          .source_time_ns = c.source_time_ns,
+                                          .reason = {},
+                                          .origin = origin.writer_guid,
+                                          .detail = "from " + *previous_origin + " to " +
+                                                    origin.writer_guid + " follower_id " +
+                                                    std::to_string(c.follower_id)});
       }
-      bool& in_burst = shared.in_burst[static_cast<int>(v)];
-      if (in_burst) return;
-      in_burst = true;
-      const vessel::CommandCounts& n = shared.twin->counts();
-      spdlog::warn(
-          "command dropped reason={} vessel_mmsi={} follower_id={} sequence_number={} "
-          "source_time_ns={} valid_for_ns={} now_t_s={:.3f} dropped_total={} (logged once per "
-          "burst)",
-          vessel::verdict_name(v), c.vessel_mmsi, c.follower_id, c.sequence_number,
-          c.source_time_ns, c.valid_for_ns, static_cast<double>(now_ns) * 1e-9, n.dropped());
+      audit->write(command_record(c, v, origin, now_ns));
     };
 
     // ---- DDS (torn down by RAII at the end of this block, before the clock) ----------------
@@ -319,10 +399,12 @@ int run_vessel(int argc, char** argv) {
     std::optional<CommandReader> command_in;
     try {
       participant.emplace(participant_options);
-      state_out.emplace(*participant, kStateTopic, "own_ship_state_writer");
-      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer");
-      command_in.emplace(*participant, kCommandTopic, "thrust_command_reader",
-                         CommandReader::Callback(on_command));
+      // Secure: the vessel's own partition; only its follower may publish commands there.
+      const dds::Partitions own = participant->partition(dds::ship_partition(mmsi));
+      state_out.emplace(*participant, kStateTopic, "own_ship_state_writer", own);
+      static_out.emplace(*participant, kStaticTopic, "static_voyage_data_writer", own);
+      command_in.emplace(*participant, kCommandTopic, "thrust_command_reader", own,
+                         CommandReader::OriginCallback(on_command));
     } catch (const dds::DdsError& e) {
       spdlog::error("dds start failed: {}", e.what());
       return kBadInput;
@@ -443,6 +525,9 @@ int run_vessel(int argc, char** argv) {
       counts.static_sent, commands.accepted, commands.other_mmsi, commands.non_finite,
       commands.invalid, commands.old, commands.expired, commands.other_follower,
       counts.stale_alarms, shared.latency_rows, service::signal_count());
+  spdlog::info("audit log={} lines_written={} lines_failed={} command_origin_changes={}",
+               audit->path().empty() ? "none" : audit->path(), audit->written(),
+               audit->write_failed(), shared.origin.changes());
   return code;
 }
 

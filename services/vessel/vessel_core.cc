@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <utility>
 
 #include "common/ais/units.h"
 #include "common/ais/validate.h"
@@ -75,6 +76,19 @@ VesselTwin::VesselTwin(const sim::SimulationSetup& setup, std::uint32_t mmsi,
       ramp_down_ns_(ramp_down_ns > 0 ? ramp_down_ns : 0),
       dt_p_s_(plant_step(setup)),
       state_(setup.follower_initial) {}
+
+std::optional<std::string> CommandOrigin::on_applied(const std::string& origin) {
+  if (!any_) {
+    any_ = true;
+    current_ = origin;
+    return std::nullopt;
+  }
+  if (origin == current_) return std::nullopt;
+  std::string previous = std::move(current_);
+  current_ = origin;
+  ++changes_;
+  return previous;
+}
 
 CommandVerdict VesselTwin::offer(const ais::ThrustCommand& c, std::int64_t now_ns) {
   CommandVerdict v = CommandVerdict::kAccepted;

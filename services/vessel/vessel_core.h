@@ -149,6 +149,25 @@ class VesselTwin {
   CommandCounts counts_;
 };
 
+/// Who is in command (issue 9): the origin (the DDS writer's GUID, as the shell names it) of the
+/// applied commands. A change is a new follower taking command (a handover after the first went
+/// stale, or a writer that should not be there): the shell warns and audits it.
+class CommandOrigin {
+ public:
+  /// An applied command from `origin`: the previous origin when this one differs from it; none
+  /// for the first command and for the same origin.
+  std::optional<std::string> on_applied(const std::string& origin);
+  /// The origin of the newest applied command ("" before the first).
+  const std::string& current() const { return current_; }
+  /// Changes seen (not counting the first command).
+  std::uint64_t changes() const { return changes_; }
+
+ private:
+  std::string current_;
+  bool any_ = false;
+  std::uint64_t changes_ = 0;
+};
+
 /// The own-ship fix of state x, as the leader's position_fix() (services/leader/leader_core.h:
 /// position, SOG, COG, heading, ROT, UTC second in SI / NED of `frame`) plus the measured body
 /// velocity [u, v] and r, both flagged valid. Navigation status: 0 (under way using engine)

@@ -50,6 +50,7 @@ set(ALONGSIDE_BROWSER_ENV
   "ALONGSIDE_NODE_MODULES=${ALONGSIDE_BROWSER_NPM_DIR}"
   "ALONGSIDE_CHROMIUM=${_chromium}"
   "ALONGSIDE_BROWSER_OUT=${ALONGSIDE_BROWSER_OUT}"
+  "ALONGSIDE_INSECURE=1"
   CACHE INTERNAL "environment of the browser tests and the console load measurement")
 set(ALONGSIDE_BROWSER_HARNESS_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL
   "directory of tests/browser/harness.mjs")
@@ -73,3 +74,4 @@ alongside_browser_test(browser_console_ships console_ships.test.mjs 200)
 alongside_browser_test(browser_console_alarm console_alarm.test.mjs 150)
 alongside_browser_test(browser_console_setpoint console_setpoint.test.mjs 270)
 alongside_browser_test(browser_console_readonly console_readonly.test.mjs 150)
+alongside_browser_test(browser_console_security console_security.test.mjs 200)

@@ -173,13 +173,15 @@ export async function claimDomain() {
 export class Proc {
   /**
    * Starts `argv` with stdout and stderr in <dir>/<name>.log.
+   * @param {object} [o]
+   * @param {object} [o.env] the child's environment (default: this script's)
    */
-  constructor(name, argv, dir) {
+  constructor(name, argv, dir, { env } = {}) {
     this.name = name;
     this.argv = argv;
     this.log = path.join(dir, `${name}.log`);
     const fd = fs.openSync(this.log, 'w');
-    this.child = spawn(argv[0], argv.slice(1), { stdio: ['ignore', fd, fd] });
+    this.child = spawn(argv[0], argv.slice(1), { stdio: ['ignore', fd, fd], env: env ?? process.env });
     fs.closeSync(fd);
     children.add(this.child);
     this.exit = new Promise((resolve) => {
@@ -230,6 +232,23 @@ export class Proc {
   tail(lines = 25) {
     return this.text().split('\n').slice(-lines).join('\n');
   }
+}
+
+/** Resolves to the URL a process wrote to `urlFile` (whole, newline-terminated). */
+export async function waitForUrl(proc, urlFile, timeoutMs = 20000) {
+  return waitFor(
+    `${proc.name} to write its console URL`,
+    () => {
+      if (!proc.running) throw new Error(`${proc.name} exited (code ${proc.code}):\n${proc.tail()}`);
+      try {
+        const text = fs.readFileSync(urlFile, 'utf8');
+        return text.endsWith('\n') ? text.trim() : null;
+      } catch {
+        return null;
+      }
+    },
+    { timeoutMs, intervalMs: 50 },
+  );
 }
 
 /** A fresh directory for one run under ALONGSIDE_BROWSER_OUT/runs. */

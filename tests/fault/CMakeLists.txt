@@ -7,6 +7,7 @@
 # (LABELS "fault;integration" left the cases with only `fault` and without their TIMEOUT and
 # RESOURCE_LOCK), so each discovery below names one label.
 set_property(DIRECTORY PROPERTY LABELS integration)
+# The processes run insecure, explicitly (DDS Security is issue 9's tests/security).
 
 add_library(alongside_fault_harness STATIC netns_harness.cc)
 target_include_directories(alongside_fault_harness PUBLIC ${PROJECT_SOURCE_DIR})
@@ -28,7 +29,8 @@ add_dependencies(fault_netns_test alongside-leader alongside-vessel alongside-fo
 # One case at a time and nothing else beside it (four processes at time scale 10 each; two
 # cores), generous timeout.
 gtest_discover_tests(fault_netns_test DISCOVERY_TIMEOUT 60 PROPERTIES
-  LABELS fault TIMEOUT 240 RESOURCE_LOCK alongside_whole_fleet RUN_SERIAL TRUE)
+  LABELS fault TIMEOUT 240 RESOURCE_LOCK alongside_whole_fleet RUN_SERIAL TRUE
+  ENVIRONMENT ALONGSIDE_INSECURE=1)
 
 # Issue 5's fault matrix without root: the four real processes on one test-unique domain, the
 # leader's PositionReports faulted by the in-process fault transport (--fault-profile written by
@@ -50,4 +52,5 @@ add_dependencies(fault_matrix_test alongside-leader alongside-vessel alongside-f
 # One fleet at a time (four processes at time scale 10 each; two cores). A case runs ~25 wall
 # s; the 30 % case also runs the lossless reference (each ctest case is its own process).
 gtest_discover_tests(fault_matrix_test DISCOVERY_TIMEOUT 60 PROPERTIES
-  LABELS fault_matrix TIMEOUT 180 RESOURCE_LOCK alongside_whole_fleet RUN_SERIAL TRUE)
+  LABELS fault_matrix TIMEOUT 180 RESOURCE_LOCK alongside_whole_fleet RUN_SERIAL TRUE
+  ENVIRONMENT ALONGSIDE_INSECURE=1)

@@ -48,8 +48,9 @@ alongside_add_gtest(fleet_process_test
   LABELS integration)
 target_compile_definitions(fleet_process_test PRIVATE
   ALONGSIDE_FLEET_BIN="$<TARGET_FILE:alongside-fleet>"
-  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
-add_dependencies(fleet_process_test alongside-fleet alongside-leader alongside-vessel
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml"
+  ALONGSIDE_DEV_PKI_DIR="${ALONGSIDE_DEV_PKI_DIR}")
+add_dependencies(fleet_process_test alongside_dev_pki alongside-fleet alongside-leader alongside-vessel
   alongside-follower alongside-record)
 
 # alongside-monitor: the real process on a test-unique domain; the test plays the leader, the

@@ -264,6 +264,20 @@ TEST(FleetProcess, BadDeploymentsExitOneNamingFileLineAndField) {
       {"recorder_scenario",
        profiles + "process { name: \"recorder\" kind: RECORDER config: \"t3.3\" }\n",
        {"{file}:2: process[0].config: a record process takes no scenario"}},
+      // DDS Security (issue 9): the deployment's security_dir wins over ALONGSIDE_INSECURE=1.
+      {"secure_and_insecure",
+       profiles + "insecure: true\nsecurity_dir: \"/nonexistent\"\n" +
+           "process { name: \"leader\" kind: LEADER }\n",
+       {"{file}:2: insecure: insecure and security_dir exclude each other"}},
+      {"not_a_pki",
+       profiles + "security_dir: \"/nonexistent/pki\"\nprocess { name: \"leader\" kind: LEADER }\n",
+       {"{file}:2: security_dir: /nonexistent/pki is not a security directory (no "
+        "identity_ca.pem; from deployment)"}},
+      {"unknown_identity",
+       profiles + "security_dir: \"" + ALONGSIDE_DEV_PKI_DIR + "\"\n" +
+           "process {\n  name: \"leader\"\n  kind: LEADER\n  identity: \"captain\"\n}\n",
+       {"{file}:6: process[0].identity: no identity \"captain\" in " +
+        std::string(ALONGSIDE_DEV_PKI_DIR)}},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.name);
@@ -300,8 +314,31 @@ TEST(FleetProcess, CheckPrintsTheCommandLinesAndStartsNothing) {
               std::string::npos)
         << name << " missing from\n"
         << out;
+    // CTest runs this insecure (ALONGSIDE_INSECURE=1), and says so on every command line.
+    EXPECT_NE(out.find("alongside-" + name + " --config t3.3" + common), std::string::npos);
   }
+  EXPECT_NE(out.find(" --log-level info --insecure"), std::string::npos) << out;
+  EXPECT_EQ(out.find("--security-dir"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "logs"));
+}
+
+TEST(FleetProcess, CheckWithASecurityDirGivesEveryProcessItsIdentity) {
+  const fs::path dir = scratch("check_secure");
+  Fleet fleet({write_deployment(dir, 20).string(), "--check", "--security-dir",
+               ALONGSIDE_DEV_PKI_DIR, "--log-dir", (dir / "logs").string()},
+              dir / "out");
+  const std::optional<int> code = fleet.wait(30s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << fleet.err();
+  const std::string out = fleet.process().stdout_text();
+  for (const auto& name : kShips) {
+    EXPECT_NE(
+        out.find(" --security-dir " + std::string(ALONGSIDE_DEV_PKI_DIR) + " --identity " + name),
+        std::string::npos)
+        << name << " missing from\n"
+        << out;
+  }
+  EXPECT_EQ(out.find("--insecure"), std::string::npos) << out;
 }
 
 TEST(FleetProcess, HelpListsEveryOption) {
@@ -312,7 +349,7 @@ TEST(FleetProcess, HelpListsEveryOption) {
   EXPECT_EQ(*code, 0);
   const std::string out = fleet.process().stdout_text();
   for (const char* option : {"deployment", "--check", "--log-dir", "--bin-dir", "--stop-on-failure",
-                             "--domain", "--log-level", "--help"}) {
+                             "--domain", "--log-level", "--security-dir", "--insecure", "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

@@ -97,6 +97,7 @@ TEST(FollowerProcess, CommandsTowardsTheReferenceDropsBadReportsAndStopsOnSigter
   dds::ParticipantOptions options;
   options.domain_id = test_domain();
   options.profiles_file = ALONGSIDE_PROFILES_FILE;
+  options.insecure = true;  // the processes run insecure too (ALONGSIDE_INSECURE=1)
   dds::Participant participant(options);
   PositionWriter leader_out(participant, "alongside/position_report", "position_report_writer");
   OwnStateWriter own_out(participant, "alongside/own_ship_state", "own_ship_state_writer");
@@ -246,6 +247,7 @@ TEST(FollowerProcess, DeadlineMissedAndLivelinessLostCoastBeforeTheReportAgeDoes
   dds::ParticipantOptions options;
   options.domain_id = test_domain();
   options.profiles_file = ALONGSIDE_PROFILES_FILE;
+  options.insecure = true;  // the processes run insecure too (ALONGSIDE_INSECURE=1)
   dds::Participant participant(options);
   std::optional<PositionWriter> leader_out;
   leader_out.emplace(participant, "alongside/position_report", "position_report_writer");
@@ -744,6 +746,7 @@ class OperatedFleet {
     dds::ParticipantOptions o;
     o.domain_id = test_domain();
     o.profiles_file = ALONGSIDE_PROFILES_FILE;
+    o.insecure = true;  // the processes run insecure too (ALONGSIDE_INSECURE=1)
     return o;
   }
   dds::Participant participant_;

@@ -184,6 +184,7 @@ class FakeFleet {
     dds::ParticipantOptions o;
     o.domain_id = domain;
     o.profiles_file = ALONGSIDE_PROFILES_FILE;
+    o.insecure = true;  // the monitor runs insecure too (ALONGSIDE_INSECURE=1)
     return o;
   }
   const ais::LocalNedFrame frame_{kOrigin};

@@ -370,6 +370,97 @@ TEST(MonitorWeb, ServesThePageHelloStateAndFleet) {
   EXPECT_EQ(f["type"], "fleet");
   EXPECT_EQ(f["columns"][0], "mmsi");
   EXPECT_NE(m.err().find("console listening url=" + m.url()), std::string::npos) << m.err();
+  // Issue 9: the tests run insecure (ALONGSIDE_INSECURE=1): hello says so, for the red banner.
+  EXPECT_EQ(h["security"]["mode"], "insecure");
+  EXPECT_NE(h["security"]["warning"].get<std::string>().find("DDS Security is off"),
+            std::string::npos);
+  EXPECT_TRUE(h["read_only_reason"].is_null());
+}
+
+/// The audit log's lines (JSON objects).
+std::vector<json> audit_lines(const fs::path& path) {
+  std::vector<json> out;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) out.push_back(json::parse(line));
+  }
+  return out;
+}
+
+// Issue 9: every operator login, command and acknowledgement, accepted or refused, is in the
+// audit log with its origin (client address and login id) and the setpoint's values.
+TEST(MonitorWeb, AuditLogHoldsEveryLoginCommandAndRefusal) {
+  const fs::path audit = scratch("audit_file") / "monitor.audit.jsonl";
+  Monitor m("audit", {.token = true, .extra = {"--audit-log", audit.string()}});
+  auto c = m.client();
+  const httplib::Headers good = {{"Authorization", std::string("Bearer ") + kToken}};
+  const auto login = c->Post("/api/login", good, "{}", kJson);
+  ASSERT_TRUE(login) << m.err();
+  ASSERT_EQ(login->status, 200) << login->body;
+  const std::string login_id = json::parse(login->body)["login_id"].get<std::string>();
+  EXPECT_EQ(login_id, "1");
+  const auto bad_login =
+      c->Post("/api/login", {{"Authorization", "Bearer not-the-token-0000000"}}, "{}", kJson);
+  ASSERT_TRUE(bad_login);
+  EXPECT_EQ(bad_login->status, 403);
+  EXPECT_EQ(c->Post("/api/login", "{}", kJson)->status, 401);
+  EXPECT_EQ(c->Get("/api/login")->status, 405);
+
+  httplib::Headers with_login = good;
+  with_login.emplace("X-Alongside-Login", login_id);
+  const auto cmd = c->Post("/api/command", with_login,
+                           R"({"command": "set_station", "distance_m": 3.0, "bearing_rad": 1.5,
+                               "heading_offset_rad": 0.25, "confirm": true})",
+                           kJson);
+  ASSERT_TRUE(cmd);
+  ASSERT_EQ(cmd->status, 202) << cmd->body;
+  EXPECT_EQ(c->Post("/api/command", with_login, R"({"command": "approach"})", kJson)->status, 400);
+  EXPECT_EQ(
+      m.post("/api/command", R"({"command": "approach", "confirm": true})", std::nullopt)->status,
+      401);
+  EXPECT_EQ(m.post("/api/command", R"({"command": "approach", "confirm": true})",
+                   "wrong-token-wrong-token")
+                ->status,
+            403);
+  EXPECT_EQ(c->Post("/api/alarms/ack", with_login, R"({"id": "nothing"})", kJson)->status, 404);
+
+  const std::vector<json> lines = audit_lines(audit);
+  ASSERT_EQ(lines.size(), 8U) << m.err();
+  const auto event = [&](std::size_t i) { return lines[i]["event"].get<std::string>(); };
+  EXPECT_EQ(event(0), "operator_login");
+  EXPECT_EQ(event(1), "operator_login_refused");
+  EXPECT_EQ(lines[1]["reason"], "wrong_token");
+  EXPECT_EQ(event(2), "operator_login_refused");
+  EXPECT_EQ(lines[2]["reason"], "no_token");
+  EXPECT_EQ(event(3), "operator_command");
+  EXPECT_EQ(event(4), "operator_command_refused");
+  EXPECT_EQ(lines[4]["reason"], "bad_request");
+  EXPECT_EQ(event(5), "operator_command_refused");
+  EXPECT_EQ(lines[5]["reason"], "no_token");
+  EXPECT_EQ(event(6), "operator_command_refused");
+  EXPECT_EQ(lines[6]["reason"], "wrong_token");
+  EXPECT_EQ(event(7), "operator_ack_refused");
+  for (const json& l : lines) {
+    EXPECT_EQ(l["process"], "monitor") << l;
+    EXPECT_FALSE(l.contains("identity")) << l;  // insecure: no authenticated identity
+    EXPECT_EQ(l["origin"].get<std::string>().rfind("console client=127.0.0.1:", 0), 0U) << l;
+    EXPECT_GT(l["time_unix_ns"].get<std::int64_t>(), 0) << l;
+  }
+  EXPECT_NE(lines[0]["origin"].get<std::string>().find(" login=1"), std::string::npos);
+  const json& accepted = lines[3];
+  EXPECT_NE(accepted["origin"].get<std::string>().find(" login=1"), std::string::npos) << accepted;
+  EXPECT_EQ(accepted["topic"], "alongside/station_setpoint");
+  EXPECT_EQ(accepted["mmsi"], kVesselMmsi);
+  EXPECT_EQ(accepted["sequence_number"], 1);
+  EXPECT_GT(accepted["source_time_ns"].get<std::int64_t>(), 0);
+  const std::string detail = accepted["detail"].get<std::string>();
+  for (const char* part : {"command=set_station", "action=ACTION_SET_STATION", "distance_m=3",
+                           "bearing_rad=1.5", "heading_offset_rad=0.25", "leader_mmsi=257000001"}) {
+    EXPECT_NE(detail.find(part), std::string::npos) << part << " in " << detail;
+  }
+  EXPECT_NE(lines[5]["origin"].get<std::string>().find(" login=none"), std::string::npos);
+  EXPECT_EQ(lines[5]["mmsi"], kVesselMmsi);
+  EXPECT_NE(m.err().find("audit_log=" + audit.string()), std::string::npos) << m.err();
 }
 
 TEST(MonitorWeb, EventStreamSendsHelloThenStateAtThePeriodAndFleetEverySecond) {
@@ -536,6 +627,7 @@ TEST(MonitorWeb, AcceptedCommandsArePublishedAsStationSetpoints) {
   dds::ParticipantOptions po;
   po.domain_id = testing::test_domain();
   po.profiles_file = ALONGSIDE_PROFILES_FILE;
+  po.insecure = true;  // the monitor runs insecure too (ALONGSIDE_INSECURE=1)
   dds::Participant participant(po);
   SetpointReader setpoints(participant, "alongside/station_setpoint", "station_setpoint_reader");
   Monitor m("commands", {});
@@ -748,6 +840,8 @@ TEST(MonitorWeb, BadConsoleOptionsExitOneNamingThem) {
       {{"--http-port", "70000"}, "--http-port"},
       {{"--web-period-s", "0"}, "--web-period-s"},
       {{"--http", "maybe"}, "--http"},
+      {{"--audit-log", "/proc/no-such-dir/monitor.audit.jsonl"},
+       "/proc/no-such-dir/monitor.audit.jsonl"},
   };
   int i = 0;
   for (const Case& c : cases) {
@@ -779,11 +873,26 @@ TEST(MonitorWeb, HelpListsTheConsoleOptions) {
   ASSERT_TRUE(code);
   EXPECT_EQ(*code, 0);
   const std::string out = p.stdout_text();
-  for (const char* option :
-       {"--http", "--http-bind", "--http-port", "--http-url-file", "--web-root", "--web-period-s",
-        "--max-consoles", "--http-write-timeout-s", "--operator-token-file", "--cpa-min-m",
-        "--tcpa-max-s", "--saturation-alarm-s", "--alarm-hold-s", "--max-vessels",
-        "--vessel-timeout-s", "ALONGSIDE_OPERATOR_TOKEN"}) {
+  for (const char* option : {"--http",
+                             "--http-bind",
+                             "--http-port",
+                             "--http-url-file",
+                             "--web-root",
+                             "--web-period-s",
+                             "--max-consoles",
+                             "--http-write-timeout-s",
+                             "--operator-token-file",
+                             "--cpa-min-m",
+                             "--tcpa-max-s",
+                             "--saturation-alarm-s",
+                             "--alarm-hold-s",
+                             "--max-vessels",
+                             "--vessel-timeout-s",
+                             "ALONGSIDE_OPERATOR_TOKEN",
+                             "--audit-log",
+                             "--security-dir",
+                             "--identity",
+                             "--insecure"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }
 }

@@ -61,6 +61,7 @@ dds::ParticipantOptions participant_options() {
   dds::ParticipantOptions o;
   o.domain_id = test_domain();
   o.profiles_file = ALONGSIDE_PROFILES_FILE;
+  o.insecure = true;  // the processes run insecure too (ALONGSIDE_INSECURE=1)
   return o;
 }
 

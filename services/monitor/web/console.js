@@ -1977,31 +1977,79 @@ const alarms = {
 // ---------------------------------------------------------------------------------------------
 // operator token, confirmation dialog, commands
 const TOKEN_KEY = 'alongside.operator_token';
+const LOGIN_KEY = 'alongside.login_id';
+const INSECURE_TEXT =
+  'INSECURE \u2014 DDS Security is off: anyone on the network can read, pose as a ship or command one';
+const session = {
+  get(key) {
+    try {
+      return sessionStorage.getItem(key) || '';
+    } catch {
+      return '';
+    }
+  },
+  set(key, v) {
+    try {
+      if (v) sessionStorage.setItem(key, v);
+      else sessionStorage.removeItem(key);
+    } catch (e) {
+      console.warn('sessionStorage unavailable', e);
+    }
+  },
+};
+
+// The monitor's DDS Security (hello.security): a red banner that cannot be dismissed when it
+// is off, a small neutral indicator when it is on.
+function showSecurity(h) {
+  const sec = h && h.security && typeof h.security === 'object' ? h.security : null;
+  const banner = $('security-banner');
+  const status = $('security-status');
+  if (!sec) {
+    banner.hidden = true;
+    status.setAttribute('data-mode', 'unknown');
+    setText(status, 'security: -');
+    return;
+  }
+  if (sec.mode === 'secured') {
+    banner.hidden = true;
+    status.setAttribute('data-mode', 'secured');
+    const who = sec.identity || '?';
+    setText(status, `secured \u00b7 ${who}${sec.role ? ` (${sec.role})` : ''}`);
+    status.title = [
+      sec.subject ? `certificate ${sec.subject}` : null,
+      sec.not_after ? `valid until ${sec.not_after}` : null,
+    ]
+      .filter(Boolean)
+      .join(', ');
+  } else {
+    const text = typeof sec.warning === 'string' && sec.warning ? sec.warning : INSECURE_TEXT;
+    setText(banner, text);
+    banner.hidden = false;
+    status.setAttribute('data-mode', 'insecure');
+    setText(status, 'INSECURE');
+    status.title = text;
+  }
+}
+
 const commands = {
   refused: false,
   prefilled: false,
   edited: false,
   pending: null,
   token() {
-    try {
-      return sessionStorage.getItem(TOKEN_KEY) || '';
-    } catch {
-      return '';
-    }
+    return session.get(TOKEN_KEY);
   },
   init() {
     $('token-form').addEventListener('submit', (ev) => {
       ev.preventDefault();
       const v = $('token-input').value.trim();
-      try {
-        if (v) sessionStorage.setItem(TOKEN_KEY, v);
-        else sessionStorage.removeItem(TOKEN_KEY);
-      } catch (e) {
-        console.warn('sessionStorage unavailable', e);
-      }
+      session.set(TOKEN_KEY, v);
+      session.set(LOGIN_KEY, '');
       $('token-input').value = '';
       this.refused = false;
       this.banner();
+      if (v) this.login(v);
+      else this.loginResult('', null);
     });
     for (const id of ['cmd-distance', 'cmd-bearing-deg', 'cmd-heading-offset-deg']) {
       $(id).addEventListener('input', () => {
@@ -2039,12 +2087,58 @@ const commands = {
     $('cmd-bearing-deg').value = wrapDeg180(ref.bearing_rad * RAD_TO_DEG).toFixed(1);
     $('cmd-heading-offset-deg').value = wrapDeg180(ref.heading_offset_rad * RAD_TO_DEG).toFixed(1);
   },
+  loginResult(text, ok) {
+    const el = $('login-result');
+    el.textContent = text;
+    el.className = `sub login-result ${ok === true ? 'ok' : ok === false ? 'err' : ''}`;
+  },
+  // POST /api/login: the server checks the token (and whether this monitor may command at
+  // all) and answers a login id, sent with every later command for the audit log.
+  async login(token) {
+    this.loginResult('logging in...', null);
+    let status = 0;
+    let js = null;
+    try {
+      const res = await fetch('/api/login', {
+        method: 'POST',
+        headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` },
+        body: '{}',
+        cache: 'no-store',
+        credentials: 'same-origin',
+        redirect: 'error',
+      });
+      status = res.status;
+      try {
+        js = JSON.parse(await res.text());
+      } catch {
+        js = null;
+      }
+    } catch (e) {
+      this.loginResult(`login not sent: ${e.message}`, false);
+      return;
+    }
+    if (token !== this.token()) return; // another token was saved meanwhile
+    if (status === 200 && js && js.ok) {
+      session.set(LOGIN_KEY, typeof js.login_id === 'string' ? js.login_id : '');
+      this.refused = false;
+      this.loginResult(`logged in${js.login_id ? ` (#${js.login_id})` : ''}`, true);
+    } else {
+      this.refused = status === 401 || status === 403;
+      const err = js && typeof js.error === 'string' ? js.error : `status ${status}`;
+      this.loginResult(`login refused (${status}): ${err}`, false);
+    }
+    this.banner();
+  },
   banner() {
     const el = $('read-only-banner');
     const h = store.hello;
     let why = null;
     if (h && h.read_only)
-      why = 'Read-only: the monitor has no operator token configured; every command is refused.';
+      why = `Read-only: ${
+        typeof h.read_only_reason === 'string' && h.read_only_reason
+          ? h.read_only_reason
+          : 'the monitor has no operator token configured'
+      }; every command is refused.`;
     else if (!this.token())
       why =
         'Read-only: no operator token set. Enter the operator token to send commands and acknowledge alarms.';
@@ -2120,6 +2214,8 @@ const commands = {
     const headers = { 'Content-Type': 'application/json' };
     const token = this.token();
     if (token) headers.Authorization = `Bearer ${token}`;
+    const loginId = session.get(LOGIN_KEY);
+    if (token && loginId) headers['X-Alongside-Login'] = loginId;
     this.result('sending...', null);
     let status = 0;
     let js = null;
@@ -2222,6 +2318,7 @@ function onHello(h) {
   if (isNum(h.time_scale)) parts.push(`×${h.time_scale}`);
   if (h.version) parts.push(`v${h.version}`);
   setText($('scenario-meta'), parts.join('  '));
+  showSecurity(h);
   commands.banner();
   followSelect.sync();
 }

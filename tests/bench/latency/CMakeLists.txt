@@ -20,7 +20,9 @@ target_compile_definitions(alongside_latency_bench PRIVATE
   ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
   ALONGSIDE_VESSEL_BIN="$<TARGET_FILE:alongside-vessel>"
   ALONGSIDE_PINGPONG_BIN="$<TARGET_FILE:alongside-pingpong>"
-  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml"
+  # The secured runs' PKI (issue 9): made per run in the run directory.
+  ALONGSIDE_MAKE_PKI="${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh")
 add_dependencies(alongside_latency_bench alongside-leader alongside-follower alongside-vessel
   alongside-pingpong)
 alongside_target_options(alongside_latency_bench)
@@ -30,8 +32,10 @@ alongside_add_gtest(percentile_test
   SOURCES percentile_test.cc
   LABELS unit)
 
-# Smoke run (about 3 s of samples per figure + start-up): runs and prints the table (the driver
-# exits 0 only after printing it); asserts nothing about the latencies.
+# Smoke run (about 3 s of samples per figure and security mode + the PKI + start-up): runs
+# unsecured and secured (--security both, the default) and prints the table (the driver exits 0
+# only after printing it); asserts nothing about the latencies. The driver passes --insecure or
+# --security-dir to every child itself.
 add_test(NAME latency_bench_smoke
-  COMMAND alongside_latency_bench --samples 200 --time-scale 1 --report-rate-hz 100)
-set_tests_properties(latency_bench_smoke PROPERTIES LABELS bench TIMEOUT 60)
+  COMMAND alongside_latency_bench --samples 200 --time-scale 1 --report-rate-hz 100 --rounds 1)
+set_tests_properties(latency_bench_smoke PROPERTIES LABELS bench TIMEOUT 120)

@@ -14,13 +14,25 @@
 // and their difference, with the machine and the transport, and PASS / FAIL against the
 // target p99(pipeline) - p99(ping-pong) < --target-us (100 µs).
 //
+// DDS Security (issue 9): --security both (the default) runs (a) and (b) twice in one
+// invocation, unsecured (every child with --insecure) and then secured (a PKI made with
+// make-pki.sh dev-fleet in the run directory, plus the ping-pong's identities bench_ping,
+// bench_ping_reader and bench_pong; the children with --security-dir), and the table adds the
+// ratios secured / unsecured per percentile with PASS / FAIL against p99(secured pipeline) <
+// --security-ratio-target (2) x p99(unsecured pipeline). --security on|off runs one of them.
+// The samples are taken in --rounds (4) rounds, the two modes alternating (off, on, on, off,
+// ...) and pooled per mode, so that a busy minute on a shared host falls on both modes rather
+// than on one: run one after the other, whole, the ratio measured the host's minutes.
+//
 //   alongside_latency_bench [--samples N] [--warmup W] [--report-rate-hz R] [--time-scale S]
 //                           [--domain D] [--profiles FILE] [--keep DIR] [--bin-dir DIR]
-//                           [--target-us US] [--require-target]
+//                           [--target-us US] [--security both|on|off]
+//                           [--security-ratio-target X] [--rounds K] [--require-target]
 //
 // Exit codes: 0 both runs completed (whatever the target verdict, unless --require-target);
 // 1 bad command line, a process failed to start, exited early or non-zero, a deadline passed,
-// or too few samples; with --require-target also 1 on FAIL.
+// too few samples, or the PKI could not be made; with --require-target also 1 on a FAIL
+// (either target).
 
 #include <fastdds/rtps/transport/TCPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/TCPv6TransportDescriptor.h>
@@ -73,6 +85,9 @@
 #ifndef ALONGSIDE_PROFILES_FILE
 #define ALONGSIDE_PROFILES_FILE ""
 #endif
+#ifndef ALONGSIDE_MAKE_PKI
+#define ALONGSIDE_MAKE_PKI "deploy/security/make-pki.sh"
+#endif
 
 namespace alongside::bench {
 namespace {
@@ -114,6 +129,22 @@ struct Options {
   /// a shared VM the p99 moves by hundreds of microseconds from one minute to the next, and
   /// one after the other the two figures would sample different minutes.
   bool concurrent = true;
+  /// both, on or off: which of the unsecured and secured runs to make.
+  std::string security = "both";
+  double security_ratio_target = 2.0;
+  std::size_t rounds = 4;
+  std::string make_pki = ALONGSIDE_MAKE_PKI;
+};
+
+/// How the children of one run authenticate: pki empty: --insecure.
+struct Security {
+  std::string pki;
+  bool on() const { return !pki.empty(); }
+  std::vector<std::string> args() const {
+    return on() ? std::vector<std::string>{"--security-dir", pki}
+                : std::vector<std::string>{"--insecure"};
+  }
+  const char* name() const { return on() ? "secured" : "unsecured"; }
 };
 
 struct Binaries {
@@ -206,7 +237,8 @@ struct RunResult {
 };
 
 /// (a) leader -> follower -> vessel; the vessel's latency log.
-RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const fs::path& dir) {
+RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const fs::path& dir,
+                       const Security& sec) {
   const std::size_t want = o.samples + o.warmup;
   const double wall_rate_hz = o.report_rate_hz * o.time_scale;
   const double run_wall_s = static_cast<double>(want) / wall_rate_hz;
@@ -214,18 +246,24 @@ RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const 
   const fs::path log = dir / "pipeline_latency.csv";
   const testing::FleetArgs args(kScenario, domain, o.profiles, o.time_scale,
                                 testing::epoch_ahead_ns(kEpochLeadS), duration_s);
-  spdlog::info("pipeline: {} samples (+{} warm-up) at {} Hz scenario ({} Hz wall), ~{:.0f} s",
-               o.samples, o.warmup, o.report_rate_hz, wall_rate_hz, kEpochLeadS + run_wall_s);
+  spdlog::info("pipeline {}: {} samples (+{} warm-up) at {} Hz scenario ({} Hz wall), ~{:.0f} s",
+               sec.name(), o.samples, o.warmup, o.report_rate_hz, wall_rate_hz,
+               kEpochLeadS + run_wall_s);
+  const auto with = [&sec](std::vector<std::string> a) {
+    for (const std::string& s : sec.args()) a.push_back(s);
+    return a;
+  };
   std::vector<Child> children;
   children.push_back(
-      {"alongside-vessel", std::make_unique<Process>(
-                               args(bin.vessel, {"--latency-log", log.string()}), dir / "vessel")});
-  children.push_back(
-      {"alongside-follower", std::make_unique<Process>(args(bin.follower, {}), dir / "follower")});
-  children.push_back(
-      {"alongside-leader",
-       std::make_unique<Process>(args(bin.leader, {"--rate-hz", std::to_string(o.report_rate_hz)}),
-                                 dir / "leader")});
+      {"alongside-vessel",
+       std::make_unique<Process>(args(bin.vessel, with({"--latency-log", log.string()})),
+                                 dir / "vessel")});
+  children.push_back({"alongside-follower",
+                      std::make_unique<Process>(args(bin.follower, with({})), dir / "follower")});
+  children.push_back({"alongside-leader",
+                      std::make_unique<Process>(
+                          args(bin.leader, with({"--rate-hz", std::to_string(o.report_rate_hz)})),
+                          dir / "leader")});
 
   const auto deadline = Clock::now() + seconds_ms(kEpochLeadS + run_wall_s + kSlackS);
   std::size_t rows = 0;
@@ -238,8 +276,8 @@ RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const 
       std::string logs;
       for (Child& c : children) logs += c.name + ":\n" + tail(c.process->stderr_text(), 5);
       stop_all(children);
-      throw RunError("pipeline: " + std::to_string(rows) + " of " + std::to_string(want) +
-                     " latency rows before the deadline\n" + logs);
+      throw RunError(std::string("pipeline ") + sec.name() + ": " + std::to_string(rows) + " of " +
+                     std::to_string(want) + " latency rows before the deadline\n" + logs);
     }
     require_running(children);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -279,22 +317,24 @@ RunResult run_pipeline(const Options& o, const Binaries& bin, int domain, const 
 }
 
 /// (b) alongside-pingpong pong, then ping; ping's RTT CSV.
-RunResult run_pingpong(const Options& o, const Binaries& bin, int domain, const fs::path& dir) {
+RunResult run_pingpong(const Options& o, const Binaries& bin, int domain, const fs::path& dir,
+                       const Security& sec) {
   const std::size_t want = o.samples + o.warmup;
   const double wall_rate_hz = o.report_rate_hz * o.time_scale;
   const double run_wall_s = static_cast<double>(want) / wall_rate_hz;
   const fs::path csv = dir / "pingpong_rtt.csv";
-  const std::vector<std::string> common{"--domain",   std::to_string(domain),
-                                        "--profiles", o.profiles,
-                                        "--samples",  std::to_string(want)};
+  std::vector<std::string> common{"--domain",  std::to_string(domain), "--profiles", o.profiles,
+                                  "--samples", std::to_string(want)};
+  // Secured: the default identities bench_ping, bench_ping_reader, bench_pong (make_pki()).
+  for (const std::string& a : sec.args()) common.push_back(a);
   auto args = [&](std::vector<std::string> role) {
     std::vector<std::string> a{bin.pingpong};
     a.insert(a.end(), role.begin(), role.end());
     a.insert(a.end(), common.begin(), common.end());
     return a;
   };
-  spdlog::info("ping-pong: {} samples (+{} warm-up) at {} Hz wall, ~{:.0f} s", o.samples, o.warmup,
-               wall_rate_hz, run_wall_s);
+  spdlog::info("ping-pong {}: {} samples (+{} warm-up) at {} Hz wall, ~{:.0f} s", sec.name(),
+               o.samples, o.warmup, wall_rate_hz, run_wall_s);
   std::vector<Child> pong;
   pong.push_back({"alongside-pingpong pong",
                   std::make_unique<Process>(args({"--role", "pong"}), dir / "pong")});
@@ -342,6 +382,67 @@ RunResult run_pingpong(const Options& o, const Binaries& bin, int domain, const 
                    csv.string());
   }
   return r;
+}
+
+/// The secured runs' PKI in `pki`: make-pki.sh dev-fleet (leader, follower, vessel) and the
+/// ping-pong's identities on MMSIs of their own (alongside-pingpong's header). Throws RunError.
+void make_pki(const Options& o, const fs::path& pki) {
+  const fs::path log = pki.parent_path() / "make-pki.log";
+  const std::string script = "bash '" + o.make_pki + "'";
+  const std::string dir = "'" + pki.string() + "'";
+  const std::vector<std::string> steps{
+      script + " dev-fleet " + dir,
+      script + " issue " + dir + " bench_ping leader --mmsi 257000101",
+      script + " issue " + dir + " bench_ping_reader vessel --mmsi 257000102",
+      script + " issue " + dir + " bench_pong follower --mmsi 257000102 --leader-mmsi 257000101"};
+  for (const std::string& step : steps) {
+    const int rc = std::system((step + " >>'" + log.string() + "' 2>&1").c_str());
+    if (rc != 0) {
+      std::ifstream in(log);
+      std::stringstream text;
+      text << in.rdbuf();
+      throw RunError("PKI: '" + step + "' failed (" + std::to_string(rc) + "):\n" +
+                     tail(text.str()));
+    }
+  }
+}
+
+/// Both figures of one security mode.
+struct ModeResult {
+  Security security;
+  RunResult pipeline, pingpong;
+  Summary p, b;
+};
+
+ModeResult run_mode(const Options& o, const Binaries& bin, int domain, const fs::path& dir,
+                    const Security& sec) {
+  ModeResult m;
+  m.security = sec;
+  if (o.concurrent) {
+    auto pipeline_run = std::async(
+        std::launch::async, [&] { return run_pipeline(o, bin, domain, dir / "pipeline", sec); });
+    auto pingpong_run = std::async(
+        std::launch::async, [&] { return run_pingpong(o, bin, domain, dir / "pingpong", sec); });
+    // A process that cannot be spawned throws std::runtime_error (tests/integration/process.h).
+    std::optional<RunError> failed;
+    try {
+      m.pipeline = pipeline_run.get();
+    } catch (const std::exception& e) {
+      failed = RunError(e.what());
+    }
+    try {
+      m.pingpong = pingpong_run.get();
+    } catch (const std::exception& e) {
+      if (!failed) failed = RunError(e.what());
+    }
+    if (failed) throw *failed;
+  } else {
+    m.pipeline = run_pipeline(o, bin, domain, dir / "pipeline", sec);
+    m.pingpong = run_pingpong(o, bin, domain, dir / "pingpong", sec);
+  }
+  m.p = summarize(m.pipeline.latency_ns);
+  m.b = summarize(m.pingpong.latency_ns);
+  return m;
 }
 
 std::string cpu_model() {
@@ -408,6 +509,19 @@ std::string us(std::int64_t ns) {
   return buf;
 }
 
+/// a / b as "1.23x" ("n/a" when b is 0).
+std::string ratio(std::int64_t a, std::int64_t b) {
+  if (b <= 0) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2fx", static_cast<double>(a) / static_cast<double>(b));
+  return buf;
+}
+
+std::string ratio_row(const std::string& name, const Summary& a, const Summary& b) {
+  return "| " + name + " | | " + ratio(a.p50, b.p50) + " | " + ratio(a.p90, b.p90) + " | " +
+         ratio(a.p99, b.p99) + " | " + ratio(a.p999, b.p999) + " | " + ratio(a.max, b.max) + " |\n";
+}
+
 std::string row(const std::string& name, const Summary& s) {
   return "| " + name + " | " + std::to_string(s.samples) + " | " + us(s.p50) + " | " + us(s.p90) +
          " | " + us(s.p99) + " | " + us(s.p999) + " | " + us(s.max) + " |\n";
@@ -458,6 +572,22 @@ int run(int argc, char** argv) {
                  "Target for p99(pipeline) - p99(ping-pong), µs (issue 4: 100)")
       ->capture_default_str();
   app.add_flag("--require-target", o.require_target, "Exit 1 when the target is missed (FAIL)");
+  app.add_option("--security", o.security,
+                 "DDS Security of the runs: both (unsecured, then secured, and their ratio), on "
+                 "(secured only) or off (unsecured only); secured uses a PKI made in the run "
+                 "directory with make-pki.sh")
+      ->check(CLI::IsMember({"both", "on", "off"}))
+      ->capture_default_str();
+  app.add_option("--security-ratio-target", o.security_ratio_target,
+                 "Target for p99(secured pipeline) / p99(unsecured pipeline) (issue 9: 2)")
+      ->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
+  app.add_option("--rounds", o.rounds,
+                 "Rounds the samples are taken in, per mode, the modes alternating; each round "
+                 "starts the processes afresh and drops --warmup samples")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100}))
+      ->capture_default_str();
+  app.add_option("--make-pki", o.make_pki, "deploy/security/make-pki.sh")->capture_default_str();
   app.add_flag("--sequential,!--concurrent", o.concurrent,
                "Run the pipeline and then the ping-pong instead of both at once (default: "
                "concurrent, so both figures see the same host conditions)");
@@ -514,40 +644,53 @@ int run(int argc, char** argv) {
   }
   spdlog::info("domain={} profiles={} dir={}", domain, o.profiles, dir.string());
 
-  RunResult pipeline, pingpong;
+  // Every child is told explicitly: --insecure or --security-dir (never the environment).
+  ::unsetenv("ALONGSIDE_INSECURE");
+  ::unsetenv("ALONGSIDE_SECURITY_DIR");
+  ::unsetenv("ALONGSIDE_IDENTITY");
+  std::vector<Security> modes;
+  if (o.security != "on") modes.push_back(Security{});
+  if (o.security != "off") modes.push_back(Security{(dir / "pki").string()});
+  std::vector<ModeResult> results;
   try {
-    if (o.concurrent) {
-      auto pipeline_run = std::async(
-          std::launch::async, [&] { return run_pipeline(o, bin, domain, dir / "pipeline"); });
-      auto pingpong_run = std::async(
-          std::launch::async, [&] { return run_pingpong(o, bin, domain, dir / "pingpong"); });
-      std::optional<RunError> failed;
-      try {
-        pipeline = pipeline_run.get();
-      } catch (const RunError& e) {
-        failed = e;
-      }
-      try {
-        pingpong = pingpong_run.get();
-      } catch (const RunError& e) {
-        if (!failed) failed = e;
-      }
-      if (failed) throw *failed;
-    } else {
-      pipeline = run_pipeline(o, bin, domain, dir / "pipeline");
-      pingpong = run_pingpong(o, bin, domain, dir / "pingpong");
+    if (o.security != "off") {
+      fs::remove_all(dir / "pki");
+      make_pki(o, dir / "pki");
     }
-  } catch (const RunError& e) {
+    // Round r runs the modes in order (r even) or reversed (r odd); samples pooled per mode.
+    Options per_round = o;
+    per_round.samples = (o.samples + o.rounds - 1) / o.rounds;
+    results.resize(modes.size());
+    for (std::size_t r = 0; r < o.rounds; ++r) {
+      for (std::size_t k = 0; k < modes.size(); ++k) {
+        const std::size_t i = r % 2 == 0 ? k : modes.size() - 1 - k;
+        const Security& sec = modes[i];
+        spdlog::info("round {} of {}: {}", r + 1, o.rounds, sec.name());
+        ModeResult m = run_mode(per_round, bin, domain,
+                                dir / sec.name() / ("round" + std::to_string(r + 1)), sec);
+        ModeResult& pooled = results[i];
+        pooled.security = sec;
+        for (auto [to, from] :
+             {std::pair{&pooled.pipeline, &m.pipeline}, std::pair{&pooled.pingpong, &m.pingpong}}) {
+          to->latency_ns.insert(to->latency_ns.end(), from->latency_ns.begin(),
+                                from->latency_ns.end());
+          to->missing += from->missing;
+          to->note = from->note;
+        }
+      }
+    }
+    for (ModeResult& m : results) {
+      m.p = summarize(m.pipeline.latency_ns);
+      m.b = summarize(m.pingpong.latency_ns);
+    }
+  } catch (const std::exception& e) {
     spdlog::error("{} (logs in {})", e.what(), dir.string());
     return kFailed;
   }
 
-  const Summary p = summarize(pipeline.latency_ns);
-  const Summary b = summarize(pingpong.latency_ns);
-  const std::int64_t diff_p99 = p.p99 - b.p99;
-  const bool pass = static_cast<double>(diff_p99) * 1e-3 < o.target_us;
   const std::string participant_profile = dds::ParticipantOptions{}.profile;
   const double wall_rate_hz = o.report_rate_hz * o.time_scale;
+  bool pass = true;
 
   std::ostringstream t;
   t << "## Alongside latency benchmark\n\n"
@@ -564,24 +707,58 @@ int run(int argc, char** argv) {
        "(position_report_writer/reader) out and ThrustCommand (thrust_command_writer/reader) "
        "back, steady_clock just before write -> ping's listener; 2 hops, at "
     << number(wall_rate_hz) << " Hz.\n"
-    << "- " << o.warmup
+    << "- security: " << (o.security == "both" ? "unsecured, then secured" : o.security)
+    << "; unsecured: every process --insecure; secured: DDS Security (PKI-DH, "
+       "Access-Permissions, AES-GCM-GMAC; make-pki.sh dev-fleet governance: position reports "
+       "signed, commands encrypted), the fleet's identities for the pipeline, bench_ping / "
+       "bench_ping_reader / bench_pong on the same topics for the ping-pong.\n"
+    << "- " << o.rounds << " round(s) per mode"
+    << (modes.size() > 1 ? ", the modes alternating (unsecured, secured, secured, unsecured, ...)"
+                         : "")
+    << ", samples pooled; " << o.warmup
     << " warm-up samples dropped at the start of each run; percentiles are "
-       "nearest rank; the two figures ran "
+       "nearest rank; in each run the two figures ran "
     << (o.concurrent ? "at the same time (same host conditions)" : "one after the other") << ".\n"
     << "- machine: nproc " << std::thread::hardware_concurrency() << ", CPU " << cpu_model()
     << ", kernel " << kernel() << "\n"
     << "- transport: participant profile " << participant_profile << " in " << o.profiles << ": "
     << transport_of(o.profiles, participant_profile) << "; DDS domain " << domain << "\n\n"
     << "| figure | samples | p50 (µs) | p90 (µs) | p99 (µs) | p99.9 (µs) | max (µs) |\n"
-    << "|---|---:|---:|---:|---:|---:|---:|\n"
-    << row("pipeline: report -> command at vessel (2 hops + control step)", p)
-    << row("bare ping-pong RTT (2 hops)", b) << "| difference (pipeline - ping-pong) | | "
-    << us(p.p50 - b.p50) << " | " << us(p.p90 - b.p90) << " | " << us(diff_p99) << " | "
-    << us(p.p999 - b.p999) << " | " << us(p.max - b.max) << " |\n\n"
-    << "- missing: pipeline " << pipeline.missing << " " << pipeline.note << "; ping-pong "
-    << pingpong.missing << " " << pingpong.note << "\n"
-    << "- target p99(pipeline) - p99(ping-pong) < " << number(o.target_us)
-    << " µs: " << us(diff_p99) << " µs **" << (pass ? "PASS" : "FAIL") << "**\n";
+    << "|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const ModeResult& m : results) {
+    const std::string n = m.security.name();
+    t << row("pipeline, " + n + ": report -> command at vessel (2 hops + control step)", m.p)
+      << row("bare ping-pong RTT, " + n + " (2 hops)", m.b) << "| difference, " << n
+      << " (pipeline - ping-pong) | | " << us(m.p.p50 - m.b.p50) << " | " << us(m.p.p90 - m.b.p90)
+      << " | " << us(m.p.p99 - m.b.p99) << " | " << us(m.p.p999 - m.b.p999) << " | "
+      << us(m.p.max - m.b.max) << " |\n";
+  }
+  const ModeResult* off = nullptr;
+  const ModeResult* on = nullptr;
+  for (const ModeResult& m : results) (m.security.on() ? on : off) = &m;
+  if (off && on) {
+    t << ratio_row("ratio pipeline secured / unsecured", on->p, off->p)
+      << ratio_row("ratio ping-pong secured / unsecured", on->b, off->b);
+  }
+  t << "\n";
+  for (const ModeResult& m : results) {
+    const std::int64_t diff_p99 = m.p.p99 - m.b.p99;
+    const bool ok = static_cast<double>(diff_p99) * 1e-3 < o.target_us;
+    pass = pass && ok;
+    t << "- " << m.security.name() << ": missing: pipeline " << m.pipeline.missing << " "
+      << m.pipeline.note << "; ping-pong " << m.pingpong.missing << " " << m.pingpong.note << "\n"
+      << "- " << m.security.name() << ": target p99(pipeline) - p99(ping-pong) < "
+      << number(o.target_us) << " µs: " << us(diff_p99) << " µs **" << (ok ? "PASS" : "FAIL")
+      << "**\n";
+  }
+  if (off && on) {
+    const double r99 = static_cast<double>(on->p.p99) / static_cast<double>(off->p.p99);
+    const bool ok = r99 < o.security_ratio_target;
+    pass = pass && ok;
+    t << "- security target p99(secured pipeline) / p99(unsecured pipeline) < "
+      << number(o.security_ratio_target) << ": " << ratio(on->p.p99, off->p.p99) << " (p50 "
+      << ratio(on->p.p50, off->p.p50) << ") **" << (ok ? "PASS" : "FAIL") << "**\n";
+  }
   std::cout << t.str() << std::flush;
   {
     std::ofstream table(dir / "table.md");

@@ -12,8 +12,23 @@
 // Hops: the same two as the pipeline (leader -> follower: best-effort PositionReport;
 // follower -> vessel: reliable ThrustCommand), without the control step between them.
 //
+// DDS Security (issue 9): with --security-dir the round trip runs as the secured pipeline does,
+// on the pipeline's own topics (alongside/position_report, alongside/thrust_command: the
+// governance's protection of each, signed reports, encrypted commands) in ship partitions of
+// the bench's own MMSIs (--report-partition, --command-partition; default mmsi.257000101 and
+// mmsi.257000102, apart from the fleet's), with identities whose roles allow exactly that: pong
+// a follower (--identity, default bench_pong: role follower, MMSI 257000102, leader 257000101);
+// ping writes as a leader (--identity, default bench_ping: role leader, MMSI 257000101) and,
+// since no role both publishes reports and subscribes commands, reads with a second participant
+// as that vessel (--reader-identity, default bench_ping_reader: role vessel, MMSI 257000102).
+// alongside_latency_bench issues the three with make-pki.sh. --insecure (or
+// ALONGSIDE_INSECURE=1) keeps the plain topics alongside/bench/ping|pong, one participant each.
+// One of the two is required, as in every fleet process (ALONGSIDE_SECURITY_DIR as fallback).
+//
 //   alongside-pingpong --role ping|pong [--domain N] [--profiles FILE] [--samples N]
 //                      [--rate-hz R] [--out CSV] [--match-timeout-s S] [--drain-s S]
+//                      [--security-dir DIR [--identity NAME] [--reader-identity NAME]
+//                      [--report-partition P] [--command-partition P] | --insecure]
 //                      [--log-level L]
 //
 // ping: waits for both matches, then warms up (reports with sequence numbers from kWarmUpBase
@@ -36,6 +51,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -62,6 +78,9 @@ constexpr int kOutputFailed = 3;
 
 constexpr const char* kPingTopic = "alongside/bench/ping";
 constexpr const char* kPongTopic = "alongside/bench/pong";
+/// Secured: the pipeline's topics (the permissions name them; the governance protects them).
+constexpr const char* kSecurePingTopic = "alongside/position_report";
+constexpr const char* kSecurePongTopic = "alongside/thrust_command";
 /// Sequence numbers from here up are warm-up reports, echoed but not measured.
 constexpr std::uint64_t kWarmUpBase = std::uint64_t{1} << 62;
 /// A fictitious MMSI (as the services' test MMSIs) for the ping's PositionReports.
@@ -86,6 +105,16 @@ struct Options {
   double match_timeout_s = 15.0;
   double drain_s = 2.0;
   std::string log_level = "info";
+  std::string security_dir;
+  bool insecure = false;
+  std::string identity;  ///< default per role: bench_ping / bench_pong
+  std::string reader_identity = "bench_ping_reader";
+  std::string report_partition = "mmsi.257000101";
+  std::string command_partition = "mmsi.257000102";
+
+  bool secure() const { return !security_dir.empty(); }
+  const char* ping_topic() const { return secure() ? kSecurePingTopic : kPingTopic; }
+  const char* pong_topic() const { return secure() ? kSecurePongTopic : kPongTopic; }
 };
 
 std::int64_t steady_ns() {
@@ -129,8 +158,10 @@ dds::PositionReport make_report(std::uint64_t seq) {
 
 int run_pong(const Options& o, dds::Participant& participant) {
   std::atomic<std::uint64_t> echoed{0}, measured{0}, write_failed{0};
-  PongWriter out(participant, kPongTopic, "thrust_command_writer");
-  PingReader in(participant, kPingTopic, "position_report_reader",
+  PongWriter out(participant, o.pong_topic(), "thrust_command_writer",
+                 participant.partition(o.command_partition));
+  PingReader in(participant, o.ping_topic(), "position_report_reader",
+                participant.partition(o.report_partition),
                 PingReader::Callback([&](const dds::PositionReport& r) {
                   dds::ThrustCommand c;
                   c.vessel_mmsi(r.mmsi());
@@ -144,7 +175,7 @@ int run_pong(const Options& o, dds::Participant& participant) {
                   echoed.fetch_add(1);
                   if (r.sequence_number() < kWarmUpBase) measured.fetch_add(1);
                 }));
-  spdlog::info("pong ready ping_topic={} pong_topic={}", kPingTopic, kPongTopic);
+  spdlog::info("pong ready ping_topic={} pong_topic={}", o.ping_topic(), o.pong_topic());
   std::string reason = "signal";
   while (service::signal_count() == 0) {
     if (o.samples > 0 && measured.load() >= o.samples) {
@@ -162,7 +193,8 @@ int run_pong(const Options& o, dds::Participant& participant) {
   return kOk;
 }
 
-int run_ping(const Options& o, dds::Participant& participant) {
+/// `participant` writes the reports, `reader` (the same one when insecure) reads the echoes.
+int run_ping(const Options& o, dds::Participant& participant, dds::Participant& reader) {
   std::ofstream csv(o.out, std::ios::out | std::ios::trunc);
   if (!csv) {
     spdlog::error("--out {} cannot be written", o.out);
@@ -175,8 +207,10 @@ int run_ping(const Options& o, dds::Participant& participant) {
   std::vector<std::int64_t> send_ns(n, -1);
   std::atomic<std::uint64_t> replies{0}, warm_up_replies{0}, unexpected{0};
 
-  PingWriter out(participant, kPingTopic, "position_report_writer");
-  PongReader in(participant, kPongTopic, "thrust_command_reader",
+  PingWriter out(participant, o.ping_topic(), "position_report_writer",
+                 participant.partition(o.report_partition));
+  PongReader in(reader, o.pong_topic(), "thrust_command_reader",
+                reader.partition(o.command_partition),
                 PongReader::Callback([&](const dds::ThrustCommand& c) {
                   const std::int64_t now = steady_ns();
                   const std::uint64_t seq = c.sequence_number();
@@ -299,6 +333,23 @@ int run(int argc, char** argv) {
   app.add_option("--drain-s", o.drain_s, "ping: seconds to wait for replies after the last sample")
       ->check(CLI::Range(0.0, 600.0))
       ->capture_default_str();
+  app.add_option("--security-dir", o.security_dir,
+                 "DDS Security: the PKI directory (make-pki.sh); else ALONGSIDE_SECURITY_DIR");
+  app.add_flag("--insecure", o.insecure,
+               "No DDS Security (plain topics alongside/bench/ping|pong); else "
+               "ALONGSIDE_INSECURE=1");
+  app.add_option("--identity", o.identity,
+                 "Secured: the identity (ping: its report writer's) (default: bench_ping for "
+                 "ping, bench_pong for pong)");
+  app.add_option("--reader-identity", o.reader_identity,
+                 "Secured ping: the identity of the participant reading the echoes")
+      ->capture_default_str();
+  app.add_option("--report-partition", o.report_partition,
+                 "Secured: the partition of the PositionReports")
+      ->capture_default_str();
+  app.add_option("--command-partition", o.command_partition,
+                 "Secured: the partition of the ThrustCommand echoes")
+      ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -313,18 +364,42 @@ int run(int argc, char** argv) {
     spdlog::error("ping needs --out and --samples > 0");
     return kBadInput;
   }
+  // Flags win over the environment, as in every fleet process.
+  if (o.security_dir.empty() && !o.insecure) {
+    if (const char* d = std::getenv("ALONGSIDE_SECURITY_DIR"); d && *d) {
+      o.security_dir = d;
+    } else if (const char* i = std::getenv("ALONGSIDE_INSECURE"); i && std::string(i) == "1") {
+      o.insecure = true;
+    }
+  }
+  if (!o.security_dir.empty() && o.insecure) {
+    spdlog::error("option rejected: --security-dir and --insecure together");
+    return kBadInput;
+  }
+  if (o.identity.empty()) o.identity = ping ? "bench_ping" : "bench_pong";
   service::install_signal_handlers();
 
   dds::ParticipantOptions po;
   po.domain_id = o.domain;
   po.profiles_file = o.profiles;
   po.fallback_profiles_file = ALONGSIDE_DEFAULT_PROFILES_FILE;
+  po.security_dir = o.security_dir;
+  po.insecure = o.insecure;
+  po.identity = o.secure() ? o.identity : "";
   try {
     dds::Participant participant(po);
-    spdlog::info("start role={} domain={} profiles={} participant_profile={} samples={} rate_hz={}",
-                 ping ? "ping" : "pong", o.domain, participant.profiles_file(), po.profile,
-                 o.samples, o.rate_hz);
-    return ping ? run_ping(o, participant) : run_pong(o, participant);
+    spdlog::info(
+        "start role={} domain={} profiles={} participant_profile={} samples={} rate_hz={} "
+        "security={} identity={} ping_topic={} pong_topic={}",
+        ping ? "ping" : "pong", o.domain, participant.profiles_file(), po.profile, o.samples,
+        o.rate_hz, o.secure() ? "on" : "off", participant.identity(), o.ping_topic(),
+        o.pong_topic());
+    if (!ping) return run_pong(o, participant);
+    if (!o.secure()) return run_ping(o, participant, participant);
+    dds::ParticipantOptions ro = po;
+    ro.identity = o.reader_identity;
+    dds::Participant reader(ro);
+    return run_ping(o, participant, reader);
   } catch (const dds::DdsError& e) {
     spdlog::error("dds start failed: {}", e.what());
     return kBadInput;

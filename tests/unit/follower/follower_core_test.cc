@@ -10,6 +10,7 @@
 #include <iostream>
 #include <limits>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "common/ais/position_fix.h"
@@ -203,6 +204,93 @@ TEST(SetpointGate, ChecksFieldsVesselLeaderAndOrder) {
   EXPECT_EQ(gate.accept(bad).reason, Reject::kInvalid);
   s.sequence_number = 2;
   EXPECT_EQ(gate.accept(s).reason, Reject::kOutOfOrder);
+}
+
+TEST(SampleGate, TooOldFiresOnAStaleFirstSampleNotOnAFreshOneAndAtTheBoundary) {
+  SampleGate gate(frame(), kIds);  // default max_age_s 5
+  ASSERT_DOUBLE_EQ(gate.limits().max_age_s, 5.0);
+  constexpr std::int64_t kS = 1'000'000'000;
+  // A replay of a report recorded two minutes ago, the first report there is: nothing newer to
+  // judge its order by, still dropped.
+  const ais::PositionReport first = report(kIds.leader_mmsi, 0, 0.0, 0.0, 0.1);
+  const Verdict<LeaderFix> replayed = gate.accept(first, first.source_time_ns + 120 * kS);
+  ASSERT_FALSE(replayed);
+  EXPECT_EQ(*replayed.reason, Reject::kTooOld);
+  EXPECT_EQ(reject_name(*replayed.reason), "too_old");
+  EXPECT_NE(replayed.detail.find("s old"), std::string::npos) << replayed.detail;
+  EXPECT_EQ(gate.leader_counts().accepted, 0U);
+  EXPECT_EQ(gate.leader_counts().of(Reject::kTooOld), 1U);
+  EXPECT_EQ(gate.leader_counts().errors(), 1U);
+  // Exactly max_age_s old: still accepted (the bound is "older than").
+  ASSERT_TRUE(gate.accept(first, first.source_time_ns + 5 * kS));
+  // 1 ns past the bound: too old, even with a newer sequence number and source time.
+  const ais::PositionReport second = report(kIds.leader_mmsi, 1, 0.0, 0.0, 0.1);
+  EXPECT_EQ(gate.accept(second, second.source_time_ns + 5 * kS + 1).reason, Reject::kTooOld);
+  // Fresh: accepted; without now: not checked.
+  ASSERT_TRUE(gate.accept(second, second.source_time_ns + 20'000'000));
+  const ais::PositionReport third = report(kIds.leader_mmsi, 2, 0.0, 0.0, 0.1);
+  ASSERT_TRUE(gate.accept(third));
+  // A replay of an accepted report minutes later: too old (before duplicate / out of order).
+  EXPECT_EQ(gate.accept(first, first.source_time_ns + 300 * kS).reason, Reject::kTooOld);
+  EXPECT_EQ(gate.leader_counts().of(Reject::kTooOld), 3U);
+  EXPECT_EQ(gate.leader_counts().accepted, 3U);
+
+  // Own states the same way, with the limit given.
+  GateLimits tight;
+  tight.max_age_s = 1.0;
+  SampleGate own_gate(frame(), kIds, tight);
+  const ais::OwnShipState s0 = own_state(0, 0.0, 0.0, 0.0);
+  EXPECT_EQ(own_gate.accept(s0, s0.position.source_time_ns + 2 * kS).reason, Reject::kTooOld);
+  EXPECT_TRUE(own_gate.accept(s0, s0.position.source_time_ns + kS / 2));
+  EXPECT_EQ(own_gate.own_counts().of(Reject::kTooOld), 1U);
+}
+
+TEST(SampleGate, BoundToTheLeadersPartitionAnyOtherMmsiIsUnexpected) {
+  GateLimits bound;
+  bound.leader_partition_bound = true;
+  SampleGate gate(frame(), kIds, bound);
+  const Verdict<LeaderFix> own = gate.accept(report(kIds.vessel_mmsi, 0, 0, 0, 0));
+  ASSERT_FALSE(own);
+  EXPECT_EQ(*own.reason, Reject::kUnexpectedMmsi);
+  EXPECT_NE(own.detail.find(std::to_string(kIds.vessel_mmsi)), std::string::npos) << own.detail;
+  EXPECT_EQ(gate.accept(report(999'000'001, 0, 0, 0, 0)).reason, Reject::kUnexpectedMmsi);
+  EXPECT_TRUE(gate.accept(report(kIds.leader_mmsi, 0, 0, 0, 0)));
+  EXPECT_EQ(gate.leader_counts().errors(), 2U);
+  // Unbound (insecure: every ship on one partition) the same reports are not errors.
+  SampleGate open(frame(), kIds);
+  EXPECT_EQ(open.accept(report(kIds.vessel_mmsi, 0, 0, 0, 0)).reason, Reject::kOwnVessel);
+  EXPECT_EQ(open.accept(report(999'000'001, 0, 0, 0, 0)).reason, Reject::kTraffic);
+  EXPECT_EQ(open.leader_counts().errors(), 0U);
+}
+
+TEST(SampleGate, EveryReasonHasItsOwnName) {
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < kRejectCount; ++i) {
+    const std::string name(reject_name(static_cast<Reject>(i)));
+    EXPECT_NE(name, "unknown") << i;
+    EXPECT_EQ(std::count(names.begin(), names.end(), name), 0) << name;
+    names.push_back(name);
+  }
+  EXPECT_EQ(reject_name(static_cast<Reject>(kRejectCount)), "unknown");
+  EXPECT_EQ(reject_name(Reject::kTooOld), "too_old");
+}
+
+TEST(SetpointGate, DropsASetpointOlderThanMaxAge) {
+  SetpointGate gate(kIds);  // default max_age_s 5
+  ais::StationSetpoint s;
+  s.vessel_mmsi = kIds.vessel_mmsi;
+  s.leader_mmsi = kIds.leader_mmsi;
+  s.sequence_number = 3;
+  s.distance_m = 2.0;
+  s.source_time_ns = 1'000'000'000'000;
+  const auto replayed = gate.accept(s, s.source_time_ns + 60'000'000'000);
+  ASSERT_FALSE(replayed);
+  EXPECT_EQ(*replayed.reason, Reject::kTooOld);
+  EXPECT_EQ(gate.counts().of(Reject::kTooOld), 1U);
+  // The replay did not take the sequence number: the fresh one is accepted.
+  EXPECT_TRUE(gate.accept(s, s.source_time_ns + 5'000'000'000));
+  s.sequence_number = 4;
+  EXPECT_TRUE(gate.accept(s));  // no now: not checked
 }
 
 TEST(LeaderFrameError, FollowerToPortOfALeaderHeadingEast) {

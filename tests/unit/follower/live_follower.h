@@ -62,6 +62,9 @@ struct SineTrack {
 struct ScheduledSetpoint {
   double at_s = 0.0;
   ais::StationSetpoint setpoint;
+  /// Its source time this long before it arrives (a replayed recording: older than
+  /// GateLimits::max_age_s is dropped as too old).
+  double stamp_age_s = 0.0;
 };
 
 struct LiveOptions {
@@ -211,7 +214,7 @@ inline LiveRun run_live(const FollowerConfig& config, const LiveOptions& opt) {
     f.order = order++;
     f.kind = InFlight::kSetpoint;
     f.setpoint = s.setpoint;
-    f.setpoint.source_time_ns = f.arrival_ns;
+    f.setpoint.source_time_ns = f.arrival_ns - std::llround(s.stamp_age_s * 1e9);
     flight.push_back(f);
   }
   publish_report(0);
@@ -250,7 +253,7 @@ inline LiveRun run_live(const FollowerConfig& config, const LiveOptions& opt) {
         if (heard) coord->on_own_state(f.own, f.arrival_ns);
         run.voyage.own_ship_states.push_back({f.arrival_ns, f.own.position.source_time_ns, f.own});
       } else {
-        if (heard) coord->on_setpoint(f.setpoint);
+        if (heard) coord->on_setpoint(f.setpoint, f.arrival_ns);
         run.voyage.station_setpoints.push_back(
             {f.arrival_ns, f.setpoint.source_time_ns, f.setpoint});
       }

@@ -125,6 +125,72 @@ TEST(Rerun, ASetpointMidRunIsReproducedAndWithoutItTheRunDiverges) {
   EXPECT_FALSE(w.notes.empty());  // the missing setpoint is named
 }
 
+TEST(Rerun, AReplayedOldSetpointIsDroppedLiveAndInTheRerunAlike) {
+  const FollowerConfig config = base_config();
+  ais::StationSetpoint replayed;
+  replayed.vessel_mmsi = kIds.vessel_mmsi;
+  replayed.leader_mmsi = kIds.leader_mmsi;
+  replayed.sequence_number = 3;
+  replayed.action = ais::StationAction::kSetStation;
+  replayed.distance_m = config.setup.reference.distance_m * 1.5;
+  replayed.bearing_rad = config.setup.reference.bearing_rad;
+  replayed.heading_offset_rad = config.setup.reference.heading_offset_rad;
+  LiveOptions opt;
+  opt.duration_s = 30.0;
+  // Recorded 2 minutes ago and sent again at 20 s: the follower must not take it.
+  opt.setpoints = {{20.0051, replayed, 120.0}};
+  const LiveRun live = run_live(config, opt);
+  EXPECT_EQ(live.setpoints_applied, 0U);
+  EXPECT_EQ(live.voyage.thrust_commands.back().sample.setpoints_taken, 1U);
+  // The re-run feeds the log time as now: the same verdict, the same thrust.
+  const RerunResult r = rerun(live.voyage, config, 0.0);
+  expect_identical(r, live);
+  EXPECT_EQ(r.setpoints_applied, 0U);
+
+  // Stamped within max_age_s of its arrival: applied, live and in the re-run.
+  opt.setpoints = {{20.0051, replayed, config.limits.max_age_s - 0.5}};
+  const LiveRun fresh = run_live(config, opt);
+  EXPECT_EQ(fresh.setpoints_applied, 1U);
+  const RerunResult rf = rerun(fresh.voyage, config, 0.0);
+  expect_identical(rf, fresh);
+  EXPECT_EQ(rf.setpoints_applied, 1U);
+}
+
+TEST(Coordinator, CarriesASetpointsOriginToItsOutcomeAndDropsOldSamples) {
+  const FollowerConfig config = base_config();
+  const ais::LocalNedFrame frame(config.origin);
+  Coordinator coord(config, frame);
+  const std::int64_t now = kEpochNs + 10'000'000'000;
+  ais::StationSetpoint s;
+  s.vessel_mmsi = kIds.vessel_mmsi;
+  s.leader_mmsi = kIds.leader_mmsi;
+  s.sequence_number = 1;
+  s.action = ais::StationAction::kSetStation;
+  s.distance_m = config.setup.reference.distance_m;
+  s.bearing_rad = config.setup.reference.bearing_rad;
+  s.source_time_ns = now - 60'000'000'000;  // a minute old
+  const auto old = coord.on_setpoint(s, now, "writer-a");
+  ASSERT_FALSE(old);
+  EXPECT_EQ(*old.reason, Reject::kTooOld);
+  EXPECT_EQ(coord.setpoints_taken(), 1U);
+  s.sequence_number = 2;
+  s.source_time_ns = now - 10'000'000;
+  ASSERT_TRUE(coord.on_setpoint(s, now, "writer-b"));
+  const StepOutput out = coord.step(1000, now);
+  ASSERT_EQ(out.setpoints.size(), 1U);
+  EXPECT_EQ(out.setpoints[0].origin, "writer-b");
+  EXPECT_EQ(out.setpoints[0].setpoint.sequence_number, 2U);
+
+  // A leader report recorded minutes ago, as the first report there is: too old.
+  const SineTrack track;
+  ais::PositionReport rep = leader_report(frame, track, 0, 0);
+  const auto stale = coord.on_report(rep, kEpochNs + 300'000'000'000);
+  ASSERT_FALSE(stale);
+  EXPECT_EQ(*stale.reason, Reject::kTooOld);
+  EXPECT_FALSE(coord.newest_leader());
+  EXPECT_TRUE(coord.on_report(rep, kEpochNs + 20'000'000));
+}
+
 TEST(Rerun, ADroppedReportStretchCoastsGoesSafeAndRejoinsTheSameWay) {
   const FollowerConfig config = base_config();
   LiveOptions opt;

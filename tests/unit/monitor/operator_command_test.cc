@@ -310,5 +310,47 @@ TEST(Authorize, BearerTokenCases) {
   EXPECT_EQ(authorize("", std::nullopt), Authorization::kReadOnly);
 }
 
+// Issue 9: operator commands only from a monitor whose DDS identity has the operator role.
+TEST(ConsoleAccess, TableOfModeRoleAndToken) {
+  struct Case {
+    bool secure;
+    const char* identity;
+    const char* role;
+    bool token;
+    bool allowed;
+    bool role_refused;
+    const char* reason;
+  };
+  const Case cases[] = {
+      // insecure: the token alone decides (today's behaviour)
+      {false, "", "", true, true, false, ""},
+      {false, "", "", false, false, false, "the monitor has no operator token configured"},
+      // secure, operator role: as insecure
+      {true, "monitor", "operator", true, true, false, ""},
+      {true, "monitor", "operator", false, false, false,
+       "the monitor has no operator token configured"},
+      // secure, another role: read-only whatever the token, the role named
+      {true, "observer", "observer", true, false, true,
+       "this monitor's identity 'observer' has role observer, not operator"},
+      {true, "observer", "observer", false, false, true,
+       "this monitor's identity 'observer' has role observer, not operator"},
+      {true, "recorder", "recorder", true, false, true,
+       "this monitor's identity 'recorder' has role recorder, not operator"},
+      {true, "odd", "", true, false, true,
+       "this monitor's identity 'odd' has role (none), not operator"},
+      // role names are exact
+      {true, "monitor", "Operator", true, false, true,
+       "this monitor's identity 'monitor' has role Operator, not operator"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.identity) + "/" + c.role + (c.secure ? " secure" : " insecure") +
+                 (c.token ? " token" : " no token"));
+    const ConsoleAccess a = console_access(c.secure, c.identity, c.role, c.token);
+    EXPECT_EQ(a.operator_allowed, c.allowed);
+    EXPECT_EQ(a.role_refused, c.role_refused);
+    EXPECT_EQ(a.read_only_reason, c.reason);
+  }
+}
+
 }  // namespace
 }  // namespace alongside::monitor

@@ -73,11 +73,17 @@ TEST(WebJson, Hello) {
   c.hulls[kLeader] = {2.27, 0.4};
   c.hulls[kVessel] = {1.255, 0.29};
   c.tcpa_max_s = 60.0;
-  const json j = json::parse(to_hello_json(c, HelloInfo{"1.2.3", false, 10.0, "t5.1"}));
+  HelloInfo info;
+  info.version = "1.2.3";
+  info.read_only = false;
+  info.time_scale = 10.0;
+  info.scenario_id = "t5.1";
+  const json j = json::parse(to_hello_json(c, info));
   EXPECT_EQ(keys(j),
-            (std::set<std::string>{"type", "version", "read_only", "time_scale", "origin",
-                                   "leader_mmsi", "vessel_mmsi", "scenario", "min_separation_m",
-                                   "thrust_limits", "hulls", "cpa", "saturation_alarm_s"}));
+            (std::set<std::string>{"type", "version", "read_only", "read_only_reason", "security",
+                                   "time_scale", "origin", "leader_mmsi", "vessel_mmsi", "scenario",
+                                   "min_separation_m", "thrust_limits", "hulls", "cpa",
+                                   "saturation_alarm_s"}));
   EXPECT_EQ(j["type"], "hello");
   EXPECT_EQ(j["version"], "1.2.3");
   EXPECT_EQ(j["read_only"], false);
@@ -94,6 +100,79 @@ TEST(WebJson, Hello) {
   EXPECT_EQ(j["cpa"]["min_m"], 0.8);  // cpa_min_m 0: min_separation_m
   EXPECT_EQ(j["cpa"]["tcpa_max_s"], 60.0);
   EXPECT_EQ(j["saturation_alarm_s"], 5.0);
+  EXPECT_TRUE(j["read_only_reason"].is_null());
+  EXPECT_EQ(j["security"]["mode"], "insecure");  // the default: not secured
+}
+
+// Issue 9: the console's security object, in both modes.
+TEST(WebJson, SecurityObjectInsecure) {
+  const json s = json::parse(to_security_json(SecurityStatus{}));
+  EXPECT_EQ(keys(s),
+            (std::set<std::string>{"mode", "identity", "role", "subject", "not_after", "warning"}));
+  EXPECT_EQ(s["mode"], "insecure");
+  EXPECT_TRUE(s["identity"].is_null());
+  EXPECT_TRUE(s["role"].is_null());
+  EXPECT_EQ(s["warning"],
+            "INSECURE \u2014 DDS Security is off: anyone on the network can read, pose as a ship "
+            "or command one");
+  // Insecure: an identity name given on the command line is not an authenticated one.
+  SecurityStatus named;
+  named.identity = "monitor";
+  named.role = "operator";
+  const json n = json::parse(to_security_json(named));
+  EXPECT_TRUE(n["identity"].is_null());
+  EXPECT_TRUE(n["role"].is_null());
+}
+
+TEST(WebJson, SecurityObjectSecured) {
+  SecurityStatus sec;
+  sec.secure = true;
+  sec.identity = "observer";
+  sec.role = "observer";
+  sec.subject = "CN=observer,OU=observer,O=Alongside";
+  sec.not_after_utc = "2027-12-17T17:40:06Z";
+  const json s = json::parse(to_security_json(sec));
+  EXPECT_EQ(keys(s), (std::set<std::string>{"mode", "identity", "role", "subject", "not_after"}));
+  EXPECT_EQ(s["mode"], "secured");
+  EXPECT_EQ(s["identity"], "observer");
+  EXPECT_EQ(s["role"], "observer");
+  EXPECT_EQ(s["subject"], "CN=observer,OU=observer,O=Alongside");
+  EXPECT_EQ(s["not_after"], "2027-12-17T17:40:06Z");
+  sec.subject.clear();  // unknown: null
+  sec.not_after_utc.clear();
+  const json u = json::parse(to_security_json(sec));
+  EXPECT_TRUE(u["subject"].is_null());
+  EXPECT_TRUE(u["not_after"].is_null());
+
+  // In hello, with the read-only reason.
+  HelloInfo info;
+  info.read_only = true;
+  info.read_only_reason = "this monitor's identity 'observer' has role observer, not operator";
+  info.security = sec;
+  const json h = json::parse(to_hello_json(config(), info));
+  EXPECT_EQ(h["read_only"], true);
+  EXPECT_EQ(h["read_only_reason"], info.read_only_reason);
+  EXPECT_EQ(h["security"], u);
+}
+
+TEST(WebJson, SecurityLineForTheTerminal) {
+  SecurityStatus sec;
+  const std::string insecure = security_line(sec, "", false);
+  EXPECT_EQ(insecure.find('\n'), std::string::npos);
+  EXPECT_EQ(insecure.rfind("security: INSECURE", 0), 0U) << insecure;
+  EXPECT_NE(insecure.find("operator commands on"), std::string::npos) << insecure;
+  const std::string red = security_line(sec, "", true);
+  EXPECT_EQ(red.rfind("\x1b[", 0), 0U) << red;  // highlighted
+  sec.secure = true;
+  sec.identity = "observer";
+  sec.role = "observer";
+  sec.not_after_utc = "2027-12-17T17:40:06Z";
+  const std::string line = security_line(
+      sec, "this monitor's identity 'observer' has role observer, not operator", true);
+  EXPECT_EQ(line,
+            "security: secured identity=observer role=observer valid_until=2027-12-17T17:40:06Z | "
+            "console read-only: this monitor's identity 'observer' has role observer, not "
+            "operator");
 }
 
 TEST(WebJson, State) {

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include "common/ais/validate.h"
 #include "common/config/scenario_loader.h"
@@ -117,6 +119,23 @@ TEST(VesselTwin, RefusesASecondFollowerWhileTheOneInCommandIsFreshThenHandsOver)
   EXPECT_EQ(twin.offer(command(4, 170'000'000, 1.0, 100'000'000), 170'000'000),
             CommandVerdict::kOtherFollower);
   EXPECT_STREQ(verdict_name(CommandVerdict::kOtherFollower), "other_follower");
+}
+
+TEST(CommandOrigin, NamesThePreviousWriterWhenANewOneTakesCommand) {
+  CommandOrigin o;
+  EXPECT_EQ(o.current(), "");
+  EXPECT_FALSE(o.on_applied("01.0f|0.0.1.3"));  // the first: no change
+  EXPECT_FALSE(o.on_applied("01.0f|0.0.1.3"));  // the same writer
+  EXPECT_EQ(o.changes(), 0U);
+  const std::optional<std::string> previous = o.on_applied("02.aa|0.0.1.3");
+  ASSERT_TRUE(previous);
+  EXPECT_EQ(*previous, "01.0f|0.0.1.3");
+  EXPECT_EQ(o.current(), "02.aa|0.0.1.3");
+  EXPECT_FALSE(o.on_applied("02.aa|0.0.1.3"));
+  EXPECT_EQ(o.on_applied("01.0f|0.0.1.3").value_or(""), "02.aa|0.0.1.3");  // and back
+  EXPECT_EQ(o.changes(), 2U);
+  // An unknown origin ("") is an origin like any other.
+  EXPECT_EQ(o.on_applied("").value_or("none"), "01.0f|0.0.1.3");
 }
 
 TEST(VesselTwin, StaleBeforeTheFirstCommandAfterTheTimeoutAndAfterTheWindow) {
