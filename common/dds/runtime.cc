@@ -108,13 +108,6 @@ SampleOrigin sample_origin(const fdds::SampleInfo& info) {
   return origin;
 }
 
-bool insecure_from_environment() {
-  const char* env = std::getenv("ALONGSIDE_INSECURE");
-  if (env == nullptr) return false;
-  const std::string v(env);
-  return v == "1" || v == "true" || v == "yes" || v == "on";
-}
-
 std::string ship_partition(std::uint32_t mmsi) { return "mmsi." + std::to_string(mmsi); }
 
 std::string resolve_fault_profile(const ParticipantOptions& options) {
@@ -189,7 +182,7 @@ class ParticipantCore {
     if (options.insecure) return;
     // As the processes' --insecure flag: ALONGSIDE_INSECURE=1 when no security_dir is given
     // (how CTest runs the tests that are not about security; docs/security.md).
-    if (options.security_dir.empty() && insecure_from_environment()) return;
+    if (options.security_dir.empty() && security::insecure_from_environment()) return;
     if (options.security_dir.empty()) {
       throw DdsError(
           "DDS Security: no security directory given (--security-dir DIR, made by "

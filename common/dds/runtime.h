@@ -103,9 +103,6 @@ struct ParticipantOptions {
   bool insecure = false;
 };
 
-/// $ALONGSIDE_INSECURE is 1, true, yes or on.
-bool insecure_from_environment();
-
 /// DDS partitions of one Writer or Reader (its own Publisher / Subscriber); empty: the default
 /// partition. Under DDS Security the signed permissions say which partitions an identity may
 /// publish or subscribe in: Alongside puts the data of, or for, a ship in ship_partition(mmsi).

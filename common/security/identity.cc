@@ -18,6 +18,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -344,6 +345,13 @@ std::time_t check_permissions(const std::string& path, const std::string& xml,
 }
 
 }  // namespace
+
+bool insecure_from_environment() {
+  const char* env = std::getenv("ALONGSIDE_INSECURE");
+  if (env == nullptr) return false;
+  const std::string v(env);
+  return v == "1" || v == "true" || v == "yes" || v == "on";
+}
 
 IdentityFiles check_identity(const std::string& dir, const std::string& identity,
                              std::chrono::system_clock::time_point now_tp) {

@@ -46,6 +46,10 @@ struct IdentityFiles {
                                ///< ISO 8601 UTC ("2027-12-17T17:40:06Z")
 };
 
+/// $ALONGSIDE_INSECURE is 1, true, yes or on: the explicit "run without DDS Security" of every
+/// Alongside process and of alongside-fleet (docs/security.md).
+bool insecure_from_environment();
+
 /// Checks the identity `identity` of the PKI in `dir` at time `now`; throws SecurityError
 /// naming the first bad file and what is wrong with it.
 IdentityFiles check_identity(

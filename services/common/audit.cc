@@ -45,10 +45,7 @@ AuditLog::~AuditLog() {
 }
 
 void AuditLog::write(const AuditRecord& r) {
-  if (file_ == nullptr) {
-    written_.fetch_add(1);
-    return;
-  }
+  if (file_ == nullptr) return;
   nlohmann::ordered_json j;
   j["time_unix_ns"] = std::chrono::duration_cast<std::chrono::nanoseconds>(
                           std::chrono::system_clock::now().time_since_epoch())

@@ -42,7 +42,7 @@ struct AuditRecord {
 /// An append-only JSON-lines file (or stderr). Thread-safe.
 class AuditLog {
  public:
-  /// path "": no audit log (write() counts and drops); "-": stderr. Creates the parent
+  /// path "": no audit log (write() drops; enabled() is false); "-": stderr. Creates the parent
   /// directory. Throws std::runtime_error naming the path when it cannot be opened.
   static std::unique_ptr<AuditLog> open(const std::string& path, std::string process,
                                         std::string identity);
@@ -53,6 +53,8 @@ class AuditLog {
   /// Appends one line and flushes it. A failed write is counted (write_failed()), not thrown.
   void write(const AuditRecord& record);
   const std::string& path() const { return path_; }
+  /// False for the "" path: callers on a hot path skip building records.
+  bool enabled() const { return file_ != nullptr; }
   std::uint64_t written() const { return written_.load(); }
   std::uint64_t write_failed() const { return write_failed_.load(); }
 

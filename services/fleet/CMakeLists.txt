@@ -30,7 +30,7 @@ add_library(alongside::fleet_deployment ALIAS alongside_fleet_deployment)
 target_include_directories(alongside_fleet_deployment PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(alongside_fleet_deployment
   PUBLIC alongside_fleet_proto protobuf::libprotobuf
-  PRIVATE alongside::config spdlog::spdlog)
+  PRIVATE alongside::config alongside::security spdlog::spdlog)
 alongside_target_options(alongside_fleet_deployment)
 
 # alongside-fleet: the launcher.

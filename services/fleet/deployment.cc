@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "common/config/scenario_loader.h"
+#include "common/security/identity.h"
 #include "services/fleet/deployment.pb.h"
 
 namespace alongside::fleet {
@@ -33,14 +34,6 @@ constexpr const char* kManagedOptions[] = {"--domain",       "--profiles",      
                                            "--duration-s",   "--epoch-unix-ns",  "--log-level",
                                            "--config",       "--origin-lat-deg", "--origin-lon-deg",
                                            "--security-dir", "--identity",       "--insecure"};
-
-/// $ALONGSIDE_INSECURE as a flag: 1, true, yes or on.
-bool insecure_from_environment() {
-  const char* env = std::getenv("ALONGSIDE_INSECURE");
-  if (env == nullptr) return false;
-  const std::string v(env);
-  return v == "1" || v == "true" || v == "yes" || v == "on";
-}
 
 /// Problems found so far, as "<file>:<line>: <field>: <message>".
 class Issues {
@@ -343,7 +336,7 @@ Plan load_deployment(const fs::path& file, const BinarySearch& search,
   } else if (!d.security_dir().empty()) {
     plan.security_dir = (base / d.security_dir()).lexically_normal();
     plan.security_from = "deployment";
-  } else if (insecure_from_environment()) {
+  } else if (security::insecure_from_environment()) {
     plan.insecure = true;
     plan.security_from = "environment";
   } else if (const char* env = std::getenv("ALONGSIDE_SECURITY_DIR");

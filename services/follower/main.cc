@@ -847,7 +847,7 @@ int run_follower(int argc, char** argv) {
       // ---- step, modes, command (follower::Coordinator) --------------------------------------
       const follower::StepOutput out = coordinator->step(std::move(inputs));
       log_step(out, *coordinator, modes);
-      audit_step(*audit, out);
+      if (audit->enabled()) audit_step(*audit, out);
       if (out.failure) {
         code = kSchemeFailed;
         stop_reason = out.failure->reason;
@@ -857,7 +857,7 @@ int run_follower(int argc, char** argv) {
         if (command_out->write(dds::to_dds(*out.command))) {
           ++commands_sent;
           write_burst = false;
-          audit->write(command_record(*out.command));
+          if (audit->enabled()) audit->write(command_record(*out.command));
         } else {
           ++write_failed;
           if (!write_burst) {

@@ -389,7 +389,7 @@ int run_vessel(int argc, char** argv) {
                                                     origin.writer_guid + " follower_id " +
                                                     std::to_string(c.follower_id)});
       }
-      audit->write(command_record(c, v, origin, now_ns));
+      if (audit->enabled()) audit->write(command_record(c, v, origin, now_ns));
     };
 
     // ---- DDS (torn down by RAII at the end of this block, before the clock) ----------------
