@@ -3,10 +3,12 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <spdlog/spdlog.h>
 
+#include <condition_variable>
 #include <cstdlib>
 #include <exception>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -15,10 +17,14 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <filesystem>
 #include <map>
+#include <set>
+#include <shared_mutex>
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "common/dds/fault_profile.h"
 #include "common/security/identity.h"
@@ -129,8 +135,139 @@ std::string resolve_profiles_file(const ParticipantOptions& options) {
 namespace detail {
 
 /// Owns the DomainParticipant, its Publisher, Subscriber and Topics.
+// ---- Stuck secure peers ------------------------------------------------------------------
+//
+// Fast DDS 2.9.1 sometimes loses the key exchange between two secured participants that have
+// both authenticated each other: each reports the other as discovered, but neither ever
+// discovers an endpoint of the other, no error is logged, and the pair stays deaf to each
+// other until one of them leaves the domain (measured: about one run in 30 of six
+// participants started together, whatever the transport or the discovery protection;
+// docs/security.md, "Stuck secure peers"). Left alone, a follower and its vessel could sit
+// side by side for hours without a single command getting through.
+//
+// A secured ParticipantCore therefore watches its peers: an Alongside participant (its
+// participant name starts with "alongside") that was discovered kStuckPeerAfter ago and has
+// shown no endpoint since is stuck, and the core rejoins the domain: every DataWriter and
+// DataReader is deleted, the DomainParticipant is deleted and created again (a new GUID, so a
+// new handshake with every peer), and the endpoints are created again with their profiles,
+// partitions and listeners. Writes during the rejoin fail (Writer::write returns false, as for
+// any lost sample); matched counts drop to 0 and climb again as the peers re-match.
+
+/// Discovered-but-silent time after which a secured peer counts as stuck.
+constexpr std::chrono::seconds kStuckPeerAfter{8};
+/// The peer of the higher GUID prefix waits this much longer before it rejoins, so that of a
+/// stuck pair normally only one side (the lower prefix) leaves the domain.
+constexpr std::chrono::seconds kStuckPeerGrace{6};
+/// At least this long between two rejoins of one participant.
+constexpr std::chrono::seconds kRejoinCooldown{20};
+
+std::string prefix_text(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::ostringstream out;
+  out << prefix;
+  return out.str();
+}
+
+/// DomainParticipantListener of a secured participant: when each remote participant was
+/// discovered (after authentication) and whether any of its endpoints has been since.
+class PeerWatch final : public fdds::DomainParticipantListener {
+ public:
+  using Clock = std::chrono::steady_clock;
+  using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
+
+  struct Stuck {
+    std::string prefix;
+    std::string name;
+    double silent_s = 0.0;
+  };
+
+  void on_participant_discovery(
+      fdds::DomainParticipant* /*participant*/,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    const Prefix prefix = info.info.m_guid.guidPrefix;
+    std::lock_guard<std::mutex> lock(mutex_);
+    switch (info.status) {
+      case Status::DISCOVERED_PARTICIPANT: {
+        Peer& peer = peers_[prefix];
+        peer.since = Clock::now();
+        peer.name = info.info.m_participantName.to_string();
+        break;
+      }
+      case Status::REMOVED_PARTICIPANT:
+      case Status::DROPPED_PARTICIPANT:
+        peers_.erase(prefix);
+        break;
+      default:
+        break;
+    }
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant* /*participant*/,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    saw_endpoint(info.info.guid().guidPrefix);
+  }
+  void on_publisher_discovery(fdds::DomainParticipant* /*participant*/,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    saw_endpoint(info.info.guid().guidPrefix);
+  }
+
+  /// The first stuck Alongside peer at `now`, for a local participant of prefix `local`;
+  /// peers in `ignored` (still silent after an earlier rejoin: a participant without
+  /// endpoints, not a lost key exchange) are skipped.
+  std::optional<Stuck> stuck(Clock::time_point now, const Prefix& local,
+                             const std::set<std::string>& ignored) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [prefix, peer] : peers_) {
+      if (peer.endpoints || peer.name.rfind("alongside", 0) != 0) continue;
+      const std::string text = prefix_text(prefix);
+      if (ignored.count(text) != 0) continue;
+      const auto wait = local < prefix ? kStuckPeerAfter : kStuckPeerAfter + kStuckPeerGrace;
+      if (now - peer.since >= wait) {
+        return Stuck{text, peer.name, std::chrono::duration<double>(now - peer.since).count()};
+      }
+    }
+    return std::nullopt;
+  }
+
+  /// Forgets every peer (the participant is about to rejoin as a new one).
+  void clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    peers_.clear();
+  }
+
+ private:
+  struct Peer {
+    Clock::time_point since{};
+    std::string name;
+    bool endpoints = false;
+  };
+
+  void saw_endpoint(const Prefix& prefix) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // An endpoint may be announced before its participant's discovery callback has run.
+    Peer& peer = peers_[prefix];
+    if (peer.since == Clock::time_point{}) peer.since = Clock::now();
+    peer.endpoints = true;
+  }
+
+  std::mutex mutex_;
+  std::map<Prefix, Peer> peers_;
+};
+
 class ParticipantCore {
  public:
+  /// A Writer's or Reader's DDS entity as the core must re-create it after a rejoin: the
+  /// owner's pointer slot (WriterCore::writer_ / ReaderCore::reader_) and how it was made.
+  struct EndpointSpec {
+    std::string topic;
+    std::string type_name;
+    std::string profile;
+    Partitions partitions;
+    fdds::DataWriter** writer = nullptr;
+    fdds::DataWriterListener* writer_listener = nullptr;
+    fdds::DataReader** reader = nullptr;
+    fdds::DataReaderListener* reader_listener = nullptr;
+  };
+
   ParticipantCore(const ParticipantOptions& options, std::string profiles_file)
       : domain_id_(options.domain_id), profiles_file_(std::move(profiles_file)) {
     if (domain_id_ < 0 || domain_id_ > kMaxDomainId) {
@@ -151,7 +288,9 @@ class ParticipantCore {
       participant_ = factory->create_participant_with_profile(
           static_cast<fdds::DomainId_t>(domain_id_), options.profile);
     } else if (fault_profile_.empty()) {
-      participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos);
+      qos_ = qos;
+      participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos,
+                                                 &peer_watch_, fdds::StatusMask::none());
     } else {
       create_faulty_participant(qos);
     }
@@ -170,6 +309,9 @@ class ParticipantCore {
       throw DdsError("cannot create DDS publisher/subscriber on domain " +
                      std::to_string(domain_id_));
     }
+    // Secured and without the fault transport (whose delay queue lives with the participant):
+    // watch for stuck peers (see "Stuck secure peers" above).
+    if (secure() && injector_ == nullptr) watchdog_ = std::thread([this] { watch_peers(); });
   }
 
   /// Checks the identity's files and adds the security properties to qos; or, insecure, says
@@ -245,7 +387,40 @@ class ParticipantCore {
   const std::string& identity() const { return identity_; }
   const std::string& role() const { return security_.role; }
 
-  ~ParticipantCore() { teardown(); }
+  ~ParticipantCore() {
+    if (watchdog_.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(watch_mutex_);
+        stopping_ = true;
+      }
+      watch_wake_.notify_all();
+      watchdog_.join();
+    }
+    teardown();
+  }
+
+  /// Held shared by every use of a DataWriter or DataReader the core made, exclusively while
+  /// it rejoins the domain.
+  std::shared_mutex& rejoin_mutex() { return rejoin_mutex_; }
+
+  /// Records an endpoint for re-creation after a rejoin (call with rejoin_mutex() held shared).
+  void register_endpoint(const EndpointSpec& spec) {
+    std::lock_guard<std::mutex> lock(registry_mutex_);
+    endpoints_.push_back(spec);
+  }
+  /// Forgets the endpoint whose slot is `slot` (a writer or reader slot).
+  void unregister_endpoint(const void* slot) {
+    std::lock_guard<std::mutex> lock(registry_mutex_);
+    for (auto it = endpoints_.begin(); it != endpoints_.end(); ++it) {
+      if (static_cast<const void*>(it->writer) == slot ||
+          static_cast<const void*>(it->reader) == slot) {
+        endpoints_.erase(it);
+        return;
+      }
+    }
+  }
+  /// How many times this participant rejoined the domain.
+  int rejoins() const { return rejoins_.load(); }
 
   /// Loads the fault profile and creates the participant from `qos` with the fault transport
   /// as its only transport (docs/fault_injection.md). Throws DdsError naming file:line:field.
@@ -265,7 +440,8 @@ class ParticipantCore {
     qos.transport().user_transports.push_back(
         std::make_shared<FaultTransportDescriptor>(injector_));
     participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
-        static_cast<fdds::DomainId_t>(domain_id_), qos);
+        static_cast<fdds::DomainId_t>(domain_id_), qos, secure() ? &peer_watch_ : nullptr,
+        fdds::StatusMask::none());
     if (participant_ != nullptr) {
       spdlog::info(
           "fault injection active: profile={} domain={} rules={} include_discovery={} seed={} "
@@ -288,6 +464,7 @@ class ParticipantCore {
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("cannot register DDS type '" + name + "'");
     }
+    types_.push_back(type);
     return type;
   }
 
@@ -375,6 +552,117 @@ class ParticipantCore {
   const std::string& profiles_file() const { return profiles_file_; }
 
  private:
+  /// The watchdog thread of a secured participant: every 0.5 s, rejoins the domain when a peer
+  /// is stuck (see "Stuck secure peers" above), at most once per kRejoinCooldown.
+  void watch_peers() {
+    std::unique_lock<std::mutex> lock(watch_mutex_);
+    auto last_rejoin = PeerWatch::Clock::now() - kRejoinCooldown;
+    std::set<std::string> ignored;
+    while (
+        !watch_wake_.wait_for(lock, std::chrono::milliseconds(500), [this] { return stopping_; })) {
+      const auto now = PeerWatch::Clock::now();
+      if (now - last_rejoin < kRejoinCooldown) continue;
+      eprosima::fastrtps::rtps::GuidPrefix_t local;
+      {
+        std::lock_guard<std::mutex> guard(mutex_);
+        if (participant_ == nullptr) continue;
+        local = participant_->guid().guidPrefix;
+      }
+      const std::optional<PeerWatch::Stuck> stuck = peer_watch_.stuck(now, local, ignored);
+      if (!stuck) continue;
+      // A peer still silent after an earlier rejoin has no endpoints: do not rejoin for it again.
+      if (rejoined_for_.count(stuck->prefix) != 0) {
+        ignored.insert(stuck->prefix);
+        spdlog::warn(
+            "dds: peer {} (participant name \"{}\") still shows no endpoint {:.1f} s after a "
+            "rejoin: taken for a participant without endpoints, not rejoining for it again",
+            stuck->prefix, stuck->name, stuck->silent_s);
+        continue;
+      }
+      lock.unlock();
+      rejoin(*stuck);
+      lock.lock();
+      last_rejoin = PeerWatch::Clock::now();
+    }
+  }
+
+  /// Deletes every endpoint and the DomainParticipant, creates them again (see "Stuck secure
+  /// peers" above). Runs on the watchdog thread only.
+  void rejoin(const PeerWatch::Stuck& stuck) {
+    const int n = rejoins_.load() + 1;
+    spdlog::warn(
+        "dds: secured peer {} (participant name \"{}\") authenticated {:.1f} s ago but none of "
+        "its endpoints was ever discovered (the Fast DDS 2.9.1 lost key exchange, "
+        "docs/security.md): identity '{}' rejoins the domain as a new participant (rejoin {})",
+        stuck.prefix, stuck.name, stuck.silent_s, identity_, n);
+    std::unique_lock<std::shared_mutex> exclusive(rejoin_mutex_);
+    std::lock_guard<std::mutex> registry(registry_mutex_);
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    // 1. Endpoints: tell each listener it lost its matches, then delete the entity.
+    for (EndpointSpec& e : endpoints_) {
+      if (e.writer != nullptr && *e.writer != nullptr) {
+        fdds::DataWriter* w = *e.writer;
+        w->set_listener(nullptr);
+        if (e.writer_listener != nullptr) e.writer_listener->on_publication_matched(w, {});
+        const_cast<fdds::Publisher*>(w->get_publisher())->delete_datawriter(w);
+        *e.writer = nullptr;
+      }
+      if (e.reader != nullptr && *e.reader != nullptr) {
+        fdds::DataReader* r = *e.reader;
+        r->set_listener(nullptr);
+        if (e.reader_listener != nullptr) e.reader_listener->on_subscription_matched(r, {});
+        const_cast<fdds::Subscriber*>(r->get_subscriber())->delete_datareader(r);
+        *e.reader = nullptr;
+      }
+    }
+    // 2. The participant, with its publishers, subscribers and topics.
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (participant_ != nullptr) {
+        rejoined_for_.insert(stuck.prefix);
+        participant_->delete_contained_entities();
+        factory->delete_participant(participant_);
+        participant_ = nullptr;
+      }
+      publishers_.clear();
+      subscribers_.clear();
+      topics_.clear();
+      peer_watch_.clear();
+      // 3. A new participant (a new GUID) with the same QoS, and the same types.
+      participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos_,
+                                                 &peer_watch_, fdds::StatusMask::none());
+      if (participant_ == nullptr) {
+        spdlog::error("dds: rejoin {} failed: Fast DDS refused to create the participant again", n);
+        rejoins_.store(n);
+        return;
+      }
+      for (fdds::TypeSupport& t : types_) {
+        if (t.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+          spdlog::error("dds: rejoin {}: cannot register type '{}' again", n, t.get_type_name());
+        }
+      }
+    }
+    // 4. The endpoints again, as they were made.
+    int made = 0;
+    for (EndpointSpec& e : endpoints_) {
+      try {
+        if (e.writer != nullptr) {
+          *e.writer =
+              create_writer(e.topic, e.type_name, e.profile, e.partitions, e.writer_listener);
+        } else if (e.reader != nullptr) {
+          *e.reader =
+              create_reader(e.topic, e.type_name, e.profile, e.partitions, e.reader_listener);
+        }
+        ++made;
+      } catch (const std::exception& ex) {
+        spdlog::error("dds: rejoin {}: {}", n, ex.what());
+      }
+    }
+    rejoins_.store(n);
+    spdlog::info("dds: rejoin {} done: participant {} with {} of {} endpoints", n,
+                 prefix_text(participant_->guid().guidPrefix), made, endpoints_.size());
+  }
+
   void teardown() noexcept {
     if (participant_ == nullptr) return;
     // Drain the delay queue while Fast DDS's sender and receiver resources still exist.
@@ -395,6 +683,20 @@ class ParticipantCore {
   std::map<std::string, fdds::Topic*> topics_;
   security::IdentityFiles security_;  ///< certificate empty: insecure
   std::string identity_;
+  // Stuck secure peers (see above): the QoS to create the participant again with, its types,
+  // its endpoints, and the watchdog.
+  fdds::DomainParticipantQos qos_;
+  std::vector<fdds::TypeSupport> types_;
+  PeerWatch peer_watch_;
+  std::shared_mutex rejoin_mutex_;
+  std::mutex registry_mutex_;
+  std::vector<EndpointSpec> endpoints_;
+  std::set<std::string> rejoined_for_;
+  std::atomic<int> rejoins_{0};
+  std::mutex watch_mutex_;
+  std::condition_variable watch_wake_;
+  bool stopping_ = false;
+  std::thread watchdog_;
 };
 
 // ---- StatusWaiter -----------------------------------------------------------------------
@@ -498,18 +800,33 @@ WriterCore::WriterCore(std::shared_ptr<ParticipantCore> participant, const std::
                        fdds::TypeSupport type, const std::string& profile,
                        const Partitions& partitions)
     : participant_(std::move(participant)), topic_(topic) {
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex());
   writer_ =
       participant_->create_writer(topic, type.get_type_name(), profile, partitions, &listener_);
+  ParticipantCore::EndpointSpec spec{topic, type.get_type_name(), profile, partitions};
+  spec.writer = &writer_;
+  spec.writer_listener = &listener_;
+  participant_->register_endpoint(spec);
 }
 
 WriterCore::~WriterCore() {
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex());
+  participant_->unregister_endpoint(&writer_);
+  if (writer_ == nullptr) return;  // a rejoin failed to make it again
   writer_->set_listener(nullptr);
   participant_->delete_writer(writer_);
 }
 
-bool WriterCore::write(void* sample) { return writer_->write(sample); }
+bool WriterCore::write(void* sample) {
+  // Never waits for a rejoin: a sample written meanwhile is lost, as on a broken link.
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex(), std::try_to_lock);
+  if (!lock.owns_lock() || writer_ == nullptr) return false;
+  return writer_->write(sample);
+}
 
 bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex(), std::try_to_lock);
+  if (!lock.owns_lock() || writer_ == nullptr) return false;
   const auto ms = timeout.count();
   const eprosima::fastrtps::Duration_t max_wait(
       static_cast<std::int32_t>(ms / 1000), static_cast<std::uint32_t>((ms % 1000) * 1'000'000));
@@ -521,10 +838,18 @@ ReaderCore::ReaderCore(std::shared_ptr<ParticipantCore> participant, const std::
                        fdds::TypeSupport type, const std::string& profile,
                        const Partitions& partitions, fdds::DataReaderListener* listener)
     : participant_(std::move(participant)), topic_(topic) {
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex());
   reader_ = participant_->create_reader(topic, type.get_type_name(), profile, partitions, listener);
+  ParticipantCore::EndpointSpec spec{topic, type.get_type_name(), profile, partitions};
+  spec.reader = &reader_;
+  spec.reader_listener = listener;
+  participant_->register_endpoint(spec);
 }
 
 ReaderCore::~ReaderCore() {
+  std::shared_lock<std::shared_mutex> lock(participant_->rejoin_mutex());
+  participant_->unregister_endpoint(&reader_);
+  if (reader_ == nullptr) return;  // a rejoin failed to make it again
   reader_->set_listener(nullptr);
   participant_->delete_reader(reader_);
 }

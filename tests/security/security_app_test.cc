@@ -225,8 +225,19 @@ class SecuredFleet {
     return epoch_ns() +
            static_cast<std::int64_t>(static_cast<double>(now_ns() - epoch_ns()) * kTimeScale);
   }
+  /// First the last status line of each process (CI output keeps only the head of a long
+  /// failure message), then every process's whole stderr.
   std::string logs() const {
-    std::string out;
+    std::string out = "---- last status line of each process:\n";
+    for (const auto& [name, p] : named()) {
+      if (!p) continue;
+      std::istringstream lines(p->stderr_text());
+      std::string line, last = "(none)";
+      while (std::getline(lines, line)) {
+        if (line.find(" status ") != std::string::npos) last = line;
+      }
+      out += name + ": " + last + "\n";
+    }
     for (const auto& [name, p] : named()) {
       if (p) out += "---- " + name + " stderr:\n" + p->stderr_text() + "\n";
     }
@@ -309,28 +320,52 @@ class SecurityApp : public ::testing::Test {
   }
 
   /// Waits until the follower coordinates with |e| below `error_m` for at least `n` statuses.
-  static std::optional<ais::CoordinationStatus> wait_in_formation(Observed& seen, double error_m,
-                                                                  std::chrono::milliseconds d) {
-    std::optional<ais::CoordinationStatus> got;
+  /// How the wait for formation went, for the failure message.
+  struct FormationWait {
+    std::optional<ais::CoordinationStatus> formed;
+    std::size_t statuses = 0;
+    int best_streak = 0;
+    double wall_s = 0.0;
+    std::optional<ais::CoordinationStatus> last;
+    std::string describe() const {
+      std::ostringstream o;
+      o << "formation: " << (formed ? "reached" : "NOT reached") << " after " << wall_s
+        << " wall s; statuses observed " << statuses << ", best streak " << best_streak;
+      if (last) {
+        o << "; last status mode=" << static_cast<int>(last->mode)
+          << " estimate_valid=" << last->leader_estimate_valid << " |e|=" << error_of(*last)
+          << " reports_rejected=" << last->reports_rejected;
+      }
+      return o.str();
+    }
+  };
+
+  /// Waits until the follower coordinates with |e| below `error_m` for 25 statuses in a row.
+  static FormationWait wait_in_formation(Observed& seen, double error_m,
+                                         std::chrono::milliseconds d) {
+    FormationWait w;
     int streak = 0;
-    std::size_t seen_n = 0;
+    const auto t0 = std::chrono::steady_clock::now();
     testing::wait_until(
         [&] {
           std::lock_guard<std::mutex> lock(seen.mutex);
-          for (; seen_n < seen.statuses.size(); ++seen_n) {
-            const ais::CoordinationStatus& s = seen.statuses[seen_n];
+          for (; w.statuses < seen.statuses.size(); ++w.statuses) {
+            const ais::CoordinationStatus& s = seen.statuses[w.statuses];
+            w.last = s;
             const bool ok = s.mode == ais::CoordinationMode::kCoordinating &&
                             s.leader_estimate_valid && error_of(s) < error_m;
             streak = ok ? streak + 1 : 0;
+            w.best_streak = std::max(w.best_streak, streak);
             if (streak >= 25) {  // 5 scenario s at 5 Hz
-              got = s;
+              w.formed = s;
               return true;
             }
           }
           return false;
         },
         d);
-    return got;
+    w.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return w;
   }
 
   static int pki_code_;
@@ -382,8 +417,9 @@ TEST_F(SecurityApp, ReplayOfRecordedLeaderReportsRejected) {
   Observed seen;
   Observer observer(pki(), domain, seen);
   SecuredFleet fleet(run_dir / "fleet", pki(), /*with_monitor=*/false, follower_extra);
-  const auto formed = wait_in_formation(seen, 0.1, 60s);
-  ASSERT_TRUE(formed.has_value()) << fleet.logs();
+  const FormationWait formed = wait_in_formation(seen, 0.1, 60s);
+  std::cout << formed.describe() << '\n';
+  ASSERT_TRUE(formed.formed.has_value()) << formed.describe() << '\n' << fleet.logs();
   const std::optional<Observed::Report> real = seen.newest_real(fleet.epoch_ns());
   ASSERT_TRUE(real.has_value());
   const std::string real_origin = real->origin;
@@ -537,8 +573,9 @@ TEST_F(SecurityApp, SpoofedFiftyMetreJumpRejectedAndAlarmed) {
   SecuredFleet fleet(run_dir, pki(), /*with_monitor=*/true, follower_extra);
   testing::Stream stream(fleet.stream_path());
 
-  const auto formed = wait_in_formation(seen, 0.1, 60s);
-  ASSERT_TRUE(formed.has_value()) << fleet.logs();
+  const FormationWait formed = wait_in_formation(seen, 0.1, 60s);
+  std::cout << formed.describe() << '\n';
+  ASSERT_TRUE(formed.formed.has_value()) << formed.describe() << '\n' << fleet.logs();
   ASSERT_TRUE(spoof_out.wait_for_match(10s)) << "the follower's report reader never matched";
   const std::optional<Observed::Report> first_real = seen.newest_real(fleet.epoch_ns());
   ASSERT_TRUE(first_real.has_value());
@@ -685,18 +722,25 @@ TEST_F(SecurityApp, SpoofedFiftyMetreJumpRejectedAndAlarmed) {
   EXPECT_NE(fleet.monitor->stderr_text().find("outliers_rejected"), std::string::npos)
       << fleet.monitor->stderr_text();
 
-  std::size_t audited = 0;
+  // Each spoof is rejected by the outlier gate, or, when it reaches the follower after a newer
+  // real report (at time scale 10 the next one is 10 ms of wall time away; a secured sample of
+  // the test's fresh writer can take longer), already by the order check: both keep it out.
+  // The gate must have stopped most of them.
+  std::size_t audited = 0, as_outlier = 0;
   if (audit) {
     for (const json& j : audit_records(audit_path, "rejected")) {
       if (j.value("sequence_number", std::uint64_t{0}) < kSpoofSeq) continue;
       ++audited;
-      EXPECT_EQ(j.value("reason", ""), "outlier") << j.dump();
+      const std::string reason = j.value("reason", "");
+      EXPECT_TRUE(reason == "outlier" || reason == "out_of_order") << j.dump();
+      as_outlier += reason == "outlier" ? 1 : 0;
       EXPECT_EQ(j.value("topic", ""), "alongside/position_report") << j.dump();
       EXPECT_EQ(j.value("mmsi", 0U), kLeaderMmsi) << j.dump();
       EXPECT_FALSE(j.value("origin", "").empty()) << j.dump();
       EXPECT_NE(j.value("origin", ""), real_origin) << j.dump();
     }
     EXPECT_GE(audited, sent * 9 / 10) << slurp(audit_path);
+    EXPECT_GE(as_outlier, sent / 2) << slurp(audit_path);
     EXPECT_FALSE(audit_records(audit_path, "command_sent").empty());
   }
   std::cout << "spoofed=" << sent << " rejected_rise=" << rise << " max_error_m=" << max_error
@@ -706,7 +750,7 @@ TEST_F(SecurityApp, SpoofedFiftyMetreJumpRejectedAndAlarmed) {
             << " min_vessel_to_spoof_m=" << min_vessel_to_spoof << " statuses=" << statuses_in
             << " own_states=" << states_in << " alarm=\"" << (*alarmed)["alarms"].dump() << "\""
             << " audit=" << (audit ? "yes" : "not yet in the follower") << " audited=" << audited
-            << '\n';
+            << " as_outlier=" << as_outlier << '\n';
 }
 
 }  // namespace

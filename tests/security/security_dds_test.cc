@@ -13,12 +13,17 @@
 //                       the process exits 1 at start naming the file and the problem;
 //   SecureDefaultFleet  the default UNREP deployment runs secured under alongside-fleet and
 //                       converges; --check without a security source names security_dir.
+//   EveryPairMatches    round after round of six secured participants started together, every
+//                       reader matches every writer it may: a pair that Fast DDS 2.9.1 leaves
+//                       deaf to each other (its lost key exchange) recovers by a rejoin
+//                       (common/dds/runtime.cc, "Stuck secure peers").
 // Where a test shows that something does NOT happen it watches a fixed window in which a
 // properly authorised endpoint of the same test does receive (the positive control).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -26,6 +31,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -55,6 +61,10 @@ namespace fs = std::filesystem;
 using PositionWriter = dds::Writer<dds::PositionReport, dds::PositionReportPubSubType>;
 using PositionReader = dds::Reader<dds::PositionReport, dds::PositionReportPubSubType>;
 using CommandWriter = dds::Writer<dds::ThrustCommand, dds::ThrustCommandPubSubType>;
+using StateWriter = dds::Writer<dds::OwnShipState, dds::OwnShipStatePubSubType>;
+using StateReader = dds::Reader<dds::OwnShipState, dds::OwnShipStatePubSubType>;
+using StaticWriter = dds::Writer<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
+using StaticReader = dds::Reader<dds::StaticVoyageData, dds::StaticVoyageDataPubSubType>;
 
 constexpr std::uint32_t kLeaderMmsi = 257'000'001;
 constexpr std::uint32_t kVesselMmsi = 257'000'002;
@@ -280,6 +290,16 @@ TEST_F(SecurityDds, NoCertificate) {
   const double first_report_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(control_commands.wait_for_match(45s)) << vessel.stderr_text();
+  // The other CA's reader and writer meet each other (its own positive control) before the
+  // window opens: their handshakes run beside the failing ones with every fleet participant,
+  // which on a slow host takes several seconds.
+  ASSERT_TRUE(testing::wait_until(
+      [&] { return other_in.stats().matched.load() > 0 && other_out.stats().matched.load() > 0; },
+      45s))
+      << "the other CA's recorder and leader never met: reader matched "
+      << other_in.stats().matched.load() << ", writer matched " << other_out.stats().matched.load();
+  const double other_met_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // The window: the attackers write and listen; the fleet's recorder keeps receiving.
   const std::uint64_t control_before = fleet_reports.load();
@@ -331,7 +351,7 @@ TEST_F(SecurityDds, NoCertificate) {
         "commands_old", "commands_expired", "commands_other_follower"}) {
     EXPECT_EQ(counter(vlog, "stopped reason=", key), 0U) << key << "\n" << vlog;
   }
-  std::cout << "first_report_after_s=" << first_report_s
+  std::cout << "first_report_after_s=" << first_report_s << " other_ca_met_after_s=" << other_met_s
             << " control_reports_in_window=" << control_in_window << " attack_samples=" << seq
             << '\n';
 }
@@ -708,6 +728,81 @@ TEST_F(SecurityDds, SecureDefaultFleet) {
   EXPECT_NE(*code, 0) << err;
   EXPECT_TRUE(contains(err, "security_dir: " + empty.string() + " is not a security directory"))
       << err;
+}
+
+}  // namespace
+}  // namespace alongside
+
+namespace alongside {
+namespace {
+
+// Six secured participants at once (a leader and a vessel writing, four observers reading
+// everything), round after round: every observer's readers must match every writer, and the
+// writers every observer. Without the rejoin about one round in fifteen leaves one pair deaf
+// for good; with it such a pair recovers within kStuckPeerAfter (+ grace) and the round passes.
+TEST_F(SecurityDds, EveryPairMatches) {
+  constexpr int kRounds = 12;
+  constexpr int kObservers = 4;
+  const dds::Partitions all{{"*"}};
+  int slow_rounds = 0;
+  double slowest_s = 0.0;
+  for (int round = 0; round < kRounds; ++round) {
+    const auto t0 = std::chrono::steady_clock::now();
+    dds::Participant leader(secured(pki_, "leader"));
+    dds::Participant vessel(secured(pki_, "vessel"));
+    PositionWriter reports(leader, kPositionTopic, "position_report_writer",
+                           dds::Partitions{{dds::ship_partition(kLeaderMmsi)}});
+    StaticWriter leader_static(leader, "alongside/static_voyage_data", "static_voyage_data_writer",
+                               dds::Partitions{{dds::ship_partition(kLeaderMmsi)}});
+    StateWriter states(vessel, "alongside/own_ship_state", "own_ship_state_writer",
+                       dds::Partitions{{dds::ship_partition(kVesselMmsi)}});
+    StaticWriter vessel_static(vessel, "alongside/static_voyage_data", "static_voyage_data_writer",
+                               dds::Partitions{{dds::ship_partition(kVesselMmsi)}});
+    std::vector<std::unique_ptr<dds::Participant>> observers;
+    std::vector<std::unique_ptr<PositionReader>> report_in;
+    std::vector<std::unique_ptr<StateReader>> state_in;
+    std::vector<std::unique_ptr<StaticReader>> static_in;
+    for (int i = 0; i < kObservers; ++i) {
+      observers.push_back(std::make_unique<dds::Participant>(secured(pki_, "observer")));
+      report_in.push_back(std::make_unique<PositionReader>(*observers.back(), kPositionTopic,
+                                                           "position_report_reader", all, 16));
+      state_in.push_back(std::make_unique<StateReader>(
+          *observers.back(), "alongside/own_ship_state", "own_ship_state_reader", all, 16));
+      static_in.push_back(std::make_unique<StaticReader>(
+          *observers.back(), "alongside/static_voyage_data", "static_voyage_data_reader", all, 16));
+    }
+    auto matched = [&] {
+      for (int i = 0; i < kObservers; ++i) {
+        if (report_in[i]->stats().matched.load() != 1 || state_in[i]->stats().matched.load() != 1 ||
+            static_in[i]->stats().matched.load() != 2) {
+          return false;
+        }
+      }
+      return reports.stats().matched.load() == kObservers &&
+             states.stats().matched.load() == kObservers &&
+             leader_static.stats().matched.load() == kObservers &&
+             vessel_static.stats().matched.load() == kObservers;
+    };
+    // Normally about 1 s; a stuck pair: kStuckPeerAfter + grace + the new handshake.
+    const bool ok = testing::wait_until(matched, 45s);
+    const double took_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::ostringstream counts;
+    for (int i = 0; i < kObservers; ++i) {
+      counts << " observer" << i << "(reports=" << report_in[i]->stats().matched.load()
+             << " states=" << state_in[i]->stats().matched.load()
+             << " static=" << static_in[i]->stats().matched.load() << ")";
+    }
+    ASSERT_TRUE(ok) << "round " << round << ": not every pair matched in 45 s:" << counts.str()
+                    << " writers(reports=" << reports.stats().matched.load()
+                    << " states=" << states.stats().matched.load()
+                    << " leader_static=" << leader_static.stats().matched.load()
+                    << " vessel_static=" << vessel_static.stats().matched.load() << ")";
+    if (took_s > 5.0) ++slow_rounds;
+    slowest_s = std::max(slowest_s, took_s);
+  }
+  std::cout << "rounds=" << kRounds << " rounds_over_5s=" << slow_rounds
+            << " slowest_round_s=" << slowest_s << '\n';
 }
 
 }  // namespace
