@@ -158,6 +158,11 @@ constexpr std::chrono::seconds kStuckPeerAfter{8};
 /// The peer of the higher GUID prefix waits this much longer before it rejoins, so that of a
 /// stuck pair normally only one side (the lower prefix) leaves the domain.
 constexpr std::chrono::seconds kStuckPeerGrace{6};
+/// A participant older than this has links worth keeping (a follower coordinating for hours):
+/// it waits kStuckPeerOldExtra longer still, so that a young peer (a console just started, a
+/// restarted vessel) rejoins first and the old one never drops what works.
+constexpr std::chrono::seconds kStuckPeerYoung{60};
+constexpr std::chrono::seconds kStuckPeerOldExtra{10};
 /// At least this long between two rejoins of one participant.
 constexpr std::chrono::seconds kRejoinCooldown{20};
 
@@ -210,17 +215,19 @@ class PeerWatch final : public fdds::DomainParticipantListener {
     saw_endpoint(info.info.guid().guidPrefix);
   }
 
-  /// The first stuck Alongside peer at `now`, for a local participant of prefix `local`;
-  /// peers in `ignored` (still silent after an earlier rejoin: a participant without
-  /// endpoints, not a lost key exchange) are skipped.
+  /// The first stuck Alongside peer at `now`, for a local participant of prefix `local`
+  /// created at `local_since`; peers in `ignored` (still silent after an earlier rejoin: a
+  /// participant without endpoints, not a lost key exchange) are skipped.
   std::optional<Stuck> stuck(Clock::time_point now, const Prefix& local,
-                             const std::set<std::string>& ignored) {
+                             Clock::time_point local_since, const std::set<std::string>& ignored) {
+    const bool young = now - local_since < kStuckPeerYoung;
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [prefix, peer] : peers_) {
       if (peer.endpoints || peer.name.rfind("alongside", 0) != 0) continue;
       const std::string text = prefix_text(prefix);
       if (ignored.count(text) != 0) continue;
-      const auto wait = local < prefix ? kStuckPeerAfter : kStuckPeerAfter + kStuckPeerGrace;
+      auto wait = local < prefix ? kStuckPeerAfter : kStuckPeerAfter + kStuckPeerGrace;
+      if (!young) wait += kStuckPeerGrace + kStuckPeerOldExtra;
       if (now - peer.since >= wait) {
         return Stuck{text, peer.name, std::chrono::duration<double>(now - peer.since).count()};
       }
@@ -350,6 +357,7 @@ class ParticipantCore {
   /// The Publisher of these partitions (one per distinct set), created on first use.
   fdds::Publisher* publisher(const Partitions& partitions) {
     std::lock_guard<std::mutex> lock(mutex_);
+    require_participant();
     auto it = publishers_.find(partitions.names);
     if (it != publishers_.end()) return it->second;
     fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
@@ -365,6 +373,7 @@ class ParticipantCore {
   /// The Subscriber of these partitions, as publisher().
   fdds::Subscriber* subscriber(const Partitions& partitions) {
     std::lock_guard<std::mutex> lock(mutex_);
+    require_participant();
     auto it = subscribers_.find(partitions.names);
     if (it != subscribers_.end()) return it->second;
     fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
@@ -458,6 +467,7 @@ class ParticipantCore {
 
   fdds::TypeSupport register_type(fdds::TypeSupport type) {
     std::lock_guard<std::mutex> lock(mutex_);
+    require_participant();
     const std::string name = type.get_type_name();
     fdds::TypeSupport existing = participant_->find_type(name);
     if (!existing.empty()) return existing;
@@ -471,6 +481,7 @@ class ParticipantCore {
   /// The topic of that name, created with default topic QoS on first use.
   fdds::Topic* topic(const std::string& name, const std::string& type_name) {
     std::lock_guard<std::mutex> lock(mutex_);
+    require_participant();
     auto it = topics_.find(name);
     if (it != topics_.end()) {
       if (it->second->get_type_name() != type_name) {
@@ -552,6 +563,14 @@ class ParticipantCore {
   const std::string& profiles_file() const { return profiles_file_; }
 
  private:
+  /// Throws DdsError when a failed rejoin left no participant (call with mutex_ held).
+  void require_participant() const {
+    if (participant_ == nullptr) {
+      throw DdsError("DDS participant of identity '" + identity_ + "' on domain " +
+                     std::to_string(domain_id_) + " was lost in a failed rejoin");
+    }
+  }
+
   /// The watchdog thread of a secured participant: every 0.5 s, rejoins the domain when a peer
   /// is stuck (see "Stuck secure peers" above), at most once per kRejoinCooldown.
   void watch_peers() {
@@ -563,12 +582,15 @@ class ParticipantCore {
       const auto now = PeerWatch::Clock::now();
       if (now - last_rejoin < kRejoinCooldown) continue;
       eprosima::fastrtps::rtps::GuidPrefix_t local;
+      PeerWatch::Clock::time_point local_since;
       {
         std::lock_guard<std::mutex> guard(mutex_);
         if (participant_ == nullptr) continue;
         local = participant_->guid().guidPrefix;
+        local_since = created_;
       }
-      const std::optional<PeerWatch::Stuck> stuck = peer_watch_.stuck(now, local, ignored);
+      const std::optional<PeerWatch::Stuck> stuck =
+          peer_watch_.stuck(now, local, local_since, ignored);
       if (!stuck) continue;
       // A peer still silent after an earlier rejoin has no endpoints: do not rejoin for it again.
       if (rejoined_for_.count(stuck->prefix) != 0) {
@@ -631,8 +653,12 @@ class ParticipantCore {
       // 3. A new participant (a new GUID) with the same QoS, and the same types.
       participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos_,
                                                  &peer_watch_, fdds::StatusMask::none());
+      created_ = PeerWatch::Clock::now();
       if (participant_ == nullptr) {
-        spdlog::error("dds: rejoin {} failed: Fast DDS refused to create the participant again", n);
+        spdlog::error(
+            "dds: rejoin {} failed: Fast DDS refused to create the participant again; identity "
+            "'{}' has no DDS link until the process restarts",
+            n, identity_);
         rejoins_.store(n);
         return;
       }
@@ -686,6 +712,7 @@ class ParticipantCore {
   // Stuck secure peers (see above): the QoS to create the participant again with, its types,
   // its endpoints, and the watchdog.
   fdds::DomainParticipantQos qos_;
+  PeerWatch::Clock::time_point created_ = PeerWatch::Clock::now();
   std::vector<fdds::TypeSupport> types_;
   PeerWatch peer_watch_;
   std::shared_mutex rejoin_mutex_;
