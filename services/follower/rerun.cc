@@ -32,14 +32,16 @@ class Feeder {
   explicit Feeder(std::vector<const record::Stamped<T>*> samples) : samples_(std::move(samples)) {}
 
   /// Feeds (fn) every sample with time_of(sample) <= bound logged up to now + kLookaheadNs, in
-  /// log order (held ones first: they were logged earlier).
+  /// log order (held ones first: they were logged earlier), while more() holds; the others are
+  /// held for a later step.
   /// @param logged_by only samples logged up to this (a step with no recorded command: what
   ///        had arrived by its time).
-  template <typename TimeOf, typename Fn>
-  void feed(std::int64_t bound, std::int64_t now, std::int64_t logged_by, TimeOf time_of, Fn fn) {
+  template <typename TimeOf, typename Fn, typename More>
+  void feed(std::int64_t bound, std::int64_t now, std::int64_t logged_by, TimeOf time_of, Fn fn,
+            More more) {
     std::vector<std::size_t> still;
     for (const std::size_t i : held_) {
-      if (time_of(*samples_[i]) <= bound && samples_[i]->log_time_ns <= logged_by) {
+      if (time_of(*samples_[i]) <= bound && samples_[i]->log_time_ns <= logged_by && more()) {
         fn(*samples_[i]);
       } else if (samples_[i]->log_time_ns < now - kGiveUpNs) {
         ++never_fed_;
@@ -49,7 +51,8 @@ class Feeder {
     }
     held_.swap(still);
     while (next_ < samples_.size() && samples_[next_]->log_time_ns <= now + kLookaheadNs) {
-      if (time_of(*samples_[next_]) <= bound && samples_[next_]->log_time_ns <= logged_by) {
+      if (time_of(*samples_[next_]) <= bound && samples_[next_]->log_time_ns <= logged_by &&
+          more()) {
         fn(*samples_[next_]);
       } else {
         held_.push_back(next_);
@@ -201,6 +204,18 @@ void rerun_one(const record::Voyage& voyage, const FollowerConfig& base,
     coord.on_setpoint(s.sample, s.log_time_ns);
   };
 
+  // Before its first recorded command the live instance stepped without commanding: it had not
+  // yet heard enough. What it had heard by its first step is in that step's status (sequence
+  // 0: reports and own states accepted); the re-run gets no more than that until the first
+  // recorded command's own bounds apply. Without the cap a report or own state that the
+  // recorder had logged but the live instance's readers had not yet delivered would let the
+  // re-run command (and start its estimator) a step early, and every later step would differ.
+  const std::uint64_t reports_cap =
+      status0 ? status0->sample.reports_received : std::numeric_limits<std::uint64_t>::max();
+  const std::uint64_t owns_cap =
+      status0 ? status0->sample.own_states_received : std::numeric_limits<std::uint64_t>::max();
+  const std::int64_t first_recorded = static_cast<std::int64_t>(c0.sequence_number);
+
   std::size_t next = 0;  // the next recorded command
   bool noted_extra = false, noted_missing = false, noted_mode = false, noted_setpoints = false;
   const std::int64_t k_last =
@@ -220,8 +235,12 @@ void rerun_one(const record::Voyage& voyage, const FollowerConfig& base,
     const std::int64_t report_bound = bound.leader_report_time_ns;
     const std::int64_t own_bound = bound.own_state_time_ns;
     const std::int64_t logged_by = recorded ? std::numeric_limits<std::int64_t>::max() : now;
-    reports.feed(report_bound, now, logged_by, report_time, feed_report);
-    owns.feed(own_bound, now, logged_by, own_time, feed_own);
+    const bool before_first = k < first_recorded;
+    reports.feed(report_bound, now, logged_by, report_time, feed_report, [&] {
+      return !before_first || coord.gate().leader_counts().accepted < reports_cap;
+    });
+    owns.feed(own_bound, now, logged_by, own_time, feed_own,
+              [&] { return !before_first || coord.gate().own_counts().accepted < owns_cap; });
     const std::int64_t setpoint_by = recorded ? std::numeric_limits<std::int64_t>::max() : now;
     setpoints.feed_count(
         setpoint_by, [&] { return coord.setpoints_taken() < bound.setpoints_taken; },

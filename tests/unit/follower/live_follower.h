@@ -78,6 +78,10 @@ struct LiveOptions {
   /// hears what arrives from the control period before its first step on (as the live one,
   /// whose readers come up just before it).
   std::vector<std::pair<double, double>> instances;
+  /// The first instance's readers hand it what arrives in its first this-many seconds only at
+  /// their end (a reader matched a little after its writer: the recorder logged the samples at
+  /// their arrival, the follower got them later; Fast DDS under load).
+  double first_samples_late_s = 0.0;
 };
 
 inline LiveOptions lasting(double duration_s) {
@@ -173,6 +177,7 @@ inline LiveRun run_live(const FollowerConfig& config, const LiveOptions& opt) {
   const ais::LocalNedFrame frame(config.origin);
   std::optional<Coordinator> coord;
   const std::int64_t period = config.period_ns;
+  std::vector<InFlight> held_late;  // LiveOptions::first_samples_late_s
   std::vector<std::pair<std::int64_t, std::int64_t>> instances;  // [first, end) steps
   for (const auto& [from_s, to_s] : opt.instances) {
     instances.emplace_back(std::llround(from_s * 1e9) / period, std::llround(to_s * 1e9) / period);
@@ -242,10 +247,25 @@ inline LiveRun run_live(const FollowerConfig& config, const LiveOptions& opt) {
     std::stable_sort(flight.begin(), flight.end(), [](const InFlight& a, const InFlight& b) {
       return a.arrival_ns != b.arrival_ns ? a.arrival_ns < b.arrival_ns : a.order < b.order;
     });
+    // Samples the first instance gets late (LiveOptions::first_samples_late_s), in arrival order.
+    const std::int64_t late_until =
+        kEpochNs + std::llround(opt.first_samples_late_s * 1e9) + (first_step - 1) * period;
+    if (coord && instance == 0 && now >= late_until) {
+      for (const InFlight& f : held_late) {
+        if (f.kind == InFlight::kReport) coord->on_report(f.report, late_until);
+        if (f.kind == InFlight::kOwn) coord->on_own_state(f.own, late_until);
+        if (f.kind == InFlight::kSetpoint) coord->on_setpoint(f.setpoint, late_until);
+      }
+      held_late.clear();
+    }
     std::size_t n = 0;
     for (; n < flight.size() && flight[n].arrival_ns <= now; ++n) {
       const InFlight& f = flight[n];
-      const bool heard = coord && f.arrival_ns > kEpochNs + (first_step - 1) * period;
+      bool heard = coord && f.arrival_ns > kEpochNs + (first_step - 1) * period;
+      if (heard && instance == 0 && now < late_until) {
+        held_late.push_back(f);
+        heard = false;
+      }
       if (f.kind == InFlight::kReport) {
         if (heard) coord->on_report(f.report, f.arrival_ns);
         run.voyage.position_reports.push_back({f.arrival_ns, f.report.source_time_ns, f.report});

@@ -223,6 +223,28 @@ TEST(Rerun, SlowDownStepsWithoutCommandsAreSteppedToo) {
   EXPECT_EQ(r.steps, last + 1);
 }
 
+// The recorder logged the first report and own states at their arrival; the follower's readers
+// handed them over only 35 ms later (matched after their writers). The live follower stepped
+// without commanding until then; the re-run must not command (and start its estimator) at a
+// step where the live one could not have, or every later command differs.
+TEST(Rerun, SamplesTheFollowerGotLateAtItsStartAreNotFedEarly) {
+  const FollowerConfig config = base_config();
+  LiveOptions opt = lasting(20.0);
+  opt.first_samples_late_s = 0.035;
+  const LiveRun live = run_live(config, opt);
+  ASSERT_FALSE(live.commanded.empty());
+  // The live follower's first command came after its first steps (status 0 is step 0).
+  ASSERT_GE(*live.commanded.begin(), 3U);
+  const RerunResult r = rerun(live.voyage, config, 0.0);
+  EXPECT_EQ(r.extra_in_rerun, 0U) << rerun_table(r);
+  EXPECT_EQ(r.missing_in_rerun, 0U) << rerun_table(r);
+  EXPECT_EQ(r.compared, live.commands);
+  EXPECT_EQ(r.max_abs_diff_x_n, 0.0) << rerun_table(r);
+  EXPECT_EQ(r.max_abs_diff_y_n, 0.0) << rerun_table(r);
+  EXPECT_EQ(r.max_abs_diff_z_nm, 0.0) << rerun_table(r);
+  EXPECT_TRUE(r.within_tolerance()) << rerun_table(r);
+}
+
 TEST(Rerun, ALateJoinAndARestartAreTwoRunsEachReproduced) {
   const FollowerConfig config = base_config();
   LiveOptions opt;
