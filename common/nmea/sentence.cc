@@ -8,6 +8,8 @@
 // the line and the payload is unarmored into a stack buffer (sixbit.h).
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <string_view>
 
 #include "common/nmea/aivdm.h"
@@ -35,7 +37,8 @@ Reject check_checksum(string_view text, string_view& body, Reject missing, Rejec
 }
 
 /// c: receiver time: 1-10 digits are UNIX seconds, 11-13 digits milliseconds (NMEA 4.10
-/// writes 10 / 13); an optional ".fraction" on seconds is kept to the ns.
+/// writes 10 / 13); an optional ".fraction" on seconds is kept to the ns. A time past the
+/// int64 ns range (year 2262) is refused.
 bool parse_receiver_time(string_view v, std::int64_t& out_ns) {
   const std::size_t dot = v.find('.');
   const string_view whole = v.substr(0, dot);
@@ -45,11 +48,20 @@ bool parse_receiver_time(string_view v, std::int64_t& out_ns) {
     if (c < '0' || c > '9') return false;
     n = n * 10 + (c - '0');
   }
+  // Past 2262-04-11 the time in ns no longer fits an int64: refused, never wrapped.
+  constexpr std::int64_t kMaxSeconds = std::numeric_limits<std::int64_t>::max() / 1'000'000'000 - 1;
+  constexpr std::int64_t kMaxMilliseconds = kMaxSeconds * 1'000;
   if (dot == string_view::npos) {
-    out_ns = whole.size() <= 10 ? n * 1'000'000'000 : n * 1'000'000;
+    if (whole.size() <= 10) {
+      if (n > kMaxSeconds) return false;
+      out_ns = n * 1'000'000'000;
+    } else {
+      if (n > kMaxMilliseconds) return false;
+      out_ns = n * 1'000'000;
+    }
     return true;
   }
-  if (whole.size() > 10) return false;
+  if (whole.size() > 10 || n > kMaxSeconds) return false;
   const string_view frac = v.substr(dot + 1);
   if (frac.empty() || frac.size() > 9) return false;
   std::int64_t f = 0;

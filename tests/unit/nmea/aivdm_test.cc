@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "common/ais/validate.h"
+#include "common/nmea/sixbit.h"
 #include "tests/unit/nmea/random_ais.h"
 
 // Counts heap allocations while `g_count_allocations` is set (the no-allocation test below).
@@ -356,6 +357,35 @@ TEST(NmeaDecode, TagBlocks) {
   ASSERT_EQ(out.reject, Reject::kNone);
   EXPECT_EQ(out.message->receiver_time_ns, 1700000001 * kSecond);
   EXPECT_EQ(out.message->static_data->source_time_ns, 1700000001 * kSecond);
+}
+
+// A receiver time past the int64 ns range (year 2262) is a bad tag block, never a wrapped time
+// (the fuzzer's find: "c:9999999999" multiplied to ns overflowed). The last times that fit stay.
+TEST(NmeaDecode, ReceiverTimesPastTheNanosecondRangeAreRefused) {
+  const auto tagged = [](const std::string& content) {
+    static const char* kHex = "0123456789ABCDEF";
+    const std::uint8_t sum = detail::xor_checksum(content);
+    return "\\" + content + "*" + kHex[sum >> 4] + kHex[sum & 15] + "\\" + std::string(kType1);
+  };
+  for (const char* time : {"c:9999999999", "c:9223372037", "c:9999999999999", "c:9223372036855",
+                           "c:9999999999.5", "c:9223372036.000000001"}) {
+    SCOPED_TRACE(time);
+    Sentence s;
+    EXPECT_EQ(parse_sentence(tagged(time), s), Reject::kBadTagBlock);
+    EXPECT_EQ(feed1(tagged(time)).reject, Reject::kBadTagBlock);
+  }
+  const struct {
+    const char* time;
+    std::int64_t ns;
+  } kept[] = {{"c:9223372035", 9223372035 * kSecond},
+              {"c:9223372035000", 9223372035000 * 1'000'000},
+              {"c:9223372035.999999999", 9223372035 * kSecond + 999'999'999}};
+  for (const auto& k : kept) {
+    SCOPED_TRACE(k.time);
+    Sentence s;
+    ASSERT_EQ(parse_sentence(tagged(k.time), s), Reject::kNone);
+    EXPECT_EQ(s.tag.receiver_time_ns, k.ns);
+  }
 }
 
 // ---- Bad input -------------------------------------------------------------------------------
