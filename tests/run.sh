@@ -25,7 +25,8 @@ cmake -S "$root" -B "$build-asan" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DALONGSIDE_
 # new-delete-type-mismatch check inside the library, in RTPSReader::~RTPSReader.)
 cmake --build "$build-asan" -j "$jobs" --target model_test control_test config_test sim_test \
   manipulator_test ais_test dds_test scaled_clock_test leader_core_test vessel_core_test \
-  follower_core_test monitor_core_test nmea_test mcap_test record_test recorder_test security_identity_test
+  follower_core_test follower_pairs_file_test monitor_core_test nmea_test mcap_test record_test \
+  recorder_test security_identity_test
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$build-asan" -j "$jobs" -L unit --output-on-failure --timeout 600
 

@@ -278,6 +278,14 @@ struct CoordinationStatus {
   /// The station in force is the break-away station (SAFE policy or an operator's
   /// kBreakAway); the kept station returns at the next approach or rejoin.
   bool broken_away = false;
+  /// Followers of one leader (issue 10): the nearest vessel of another pair with the same
+  /// leader, from the follower's own-ship fixes; 0 / 0 with none.
+  std::uint32_t nearest_follower_mmsi = 0;
+  double nearest_follower_distance_m = 0.0;  ///< >= 0, m
+  /// nearest_follower_distance_m is under the pairs file's min_separation_m.
+  bool separation_alarm = false;
+  /// The pair stopped on an error of its own (scheme failure, exception): no commands since.
+  bool pair_failed = false;
 
   bool operator==(const CoordinationStatus&) const = default;
 };

@@ -393,6 +393,15 @@ Validation validate(const CoordinationStatus& s) {
       return *e;
     }
   }
+  if (s.nearest_follower_mmsi != 0) {
+    if (auto e = check_mmsi("CoordinationStatus.nearest_follower_mmsi", s.nearest_follower_mmsi)) {
+      return *e;
+    }
+  }
+  if (auto e = check_closed("CoordinationStatus.nearest_follower_distance_m",
+                            s.nearest_follower_distance_m, 0.0, kMax, ">= 0 m, finite")) {
+    return *e;
+  }
   // The counts (reports_*, own_states_*, setpoints_*, commands_*, the QoS event counts
   // reports_deadline_missed, reports_dds_lost, own_states_deadline_missed,
   // commands_deadline_missed) are unsigned and every value is valid; so is the boolean

@@ -266,6 +266,10 @@ ais::CoordinationStatus to_plain(const CoordinationStatus& msg) {
   p.leader_estimate_longitude_deg = msg.leader_estimate_longitude_deg();
   p.leader_estimate_heading_rad = msg.leader_estimate_heading_rad();
   p.broken_away = msg.broken_away();
+  p.nearest_follower_mmsi = msg.nearest_follower_mmsi();
+  p.nearest_follower_distance_m = msg.nearest_follower_distance_m();
+  p.separation_alarm = msg.separation_alarm();
+  p.pair_failed = msg.pair_failed();
   return p;
 }
 
@@ -314,6 +318,10 @@ CoordinationStatus to_dds(const ais::CoordinationStatus& msg) {
   m.leader_estimate_longitude_deg(msg.leader_estimate_longitude_deg);
   m.leader_estimate_heading_rad(msg.leader_estimate_heading_rad);
   m.broken_away(msg.broken_away);
+  m.nearest_follower_mmsi(msg.nearest_follower_mmsi);
+  m.nearest_follower_distance_m(msg.nearest_follower_distance_m);
+  m.separation_alarm(msg.separation_alarm);
+  m.pair_failed(msg.pair_failed);
   return m;
 }
 

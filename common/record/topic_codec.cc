@@ -413,6 +413,10 @@ v1::CoordinationStatus to_proto(const dds::CoordinationStatus& msg) {
   p.set_leader_estimate_longitude_deg(msg.leader_estimate_longitude_deg());
   p.set_leader_estimate_heading_rad(msg.leader_estimate_heading_rad());
   p.set_broken_away(msg.broken_away());
+  p.set_nearest_follower_mmsi(msg.nearest_follower_mmsi());
+  p.set_nearest_follower_distance_m(msg.nearest_follower_distance_m());
+  p.set_separation_alarm(msg.separation_alarm());
+  p.set_pair_failed(msg.pair_failed());
   return p;
 }
 
@@ -461,6 +465,10 @@ dds::CoordinationStatus from_proto(const v1::CoordinationStatus& msg) {
   m.leader_estimate_longitude_deg(msg.leader_estimate_longitude_deg());
   m.leader_estimate_heading_rad(msg.leader_estimate_heading_rad());
   m.broken_away(msg.broken_away());
+  m.nearest_follower_mmsi(msg.nearest_follower_mmsi());
+  m.nearest_follower_distance_m(msg.nearest_follower_distance_m());
+  m.separation_alarm(msg.separation_alarm());
+  m.pair_failed(msg.pair_failed());
   return m;
 }
 

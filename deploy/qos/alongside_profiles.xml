@@ -38,7 +38,9 @@
                            follower's AIS leader link (its leader-link option): as
                            position_report_reader but deadline 12 s (matches the 10 s traffic
                            writer and the 200 ms fleet writer) and lifespan 10 s
-  PositionReport and StaticVoyageData profiles keep one instance per MMSI, up to 20000 ships
+  PositionReport and StaticVoyageData profiles keep one instance per MMSI, up to 20000 ships;
+  OwnShipState, ThrustCommand, CoordinationStatus and StationSetpoint one per vessel, up to 1000
+  (a follower of many pairs)
   (resourceLimitsQos; Fast DDS's default is 10).
 
   Fast DDS traps kept in mind (shared/spec/fastdds-notes.md): a deadline must be set on both
@@ -269,6 +271,15 @@
     <data_writer profile_name="own_ship_state_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
@@ -286,6 +297,15 @@
     <data_reader profile_name="own_ship_state_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
@@ -302,6 +322,15 @@
     <data_writer profile_name="thrust_command_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -322,6 +351,15 @@
     <data_reader profile_name="thrust_command_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -338,6 +376,15 @@
     <data_writer profile_name="coordination_status_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>10000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>10</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -349,6 +396,15 @@
     <data_reader profile_name="coordination_status_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>10000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>10</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -402,6 +458,15 @@
     <data_writer profile_name="station_setpoint_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -413,6 +478,15 @@
     <data_reader profile_name="station_setpoint_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <!-- one instance per vessel: a follower of many pairs (issue 10, its pairs option)
+               writes commands and statuses for, and reads the states and setpoints of, up to
+               1000 vessels (Fast DDS's default of 10 instances starved all but 10 pairs). -->
+          <max_samples>1000</max_samples>
+          <max_instances>1000</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

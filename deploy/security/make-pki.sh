@@ -11,9 +11,10 @@
 #   leader   --mmsi M            publish position_report, static_voyage_data in mmsi.M
 #   vessel   --mmsi M            publish own_ship_state, static_voyage_data in mmsi.M;
 #                                subscribe thrust_command in mmsi.M
-#   follower --mmsi M --leader-mmsi L
+#   follower --mmsi M --leader-mmsi L (both repeatable: a follower of several pairs)
 #                                publish thrust_command, coordination_status in mmsi.M;
-#                                subscribe position_report, static_voyage_data in mmsi.L and
+#                                subscribe position_report, static_voyage_data, own_ship_state
+#                                (a convoy leader) in mmsi.L and
 #                                own_ship_state, station_setpoint, coordination_status,
 #                                static_voyage_data in mmsi.M
 #   operator                     subscribe every topic; publish station_setpoint in mmsi.*
@@ -150,10 +151,15 @@ grants() {  # role mmsi leader_mmsi
       rule publish "mmsi.$2" own_ship_state static_voyage_data
       rule subscribe "mmsi.$2" thrust_command ;;
     follower)
-      rule publish "mmsi.$2" thrust_command coordination_status
-      rule subscribe "mmsi.$3" position_report static_voyage_data
-      rule subscribe "mmsi.$2" own_ship_state station_setpoint coordination_status \
-        static_voyage_data ;;
+      # $2 / $3: space-separated lists (a follower of several pairs, issue 10). A leader's
+      # own_ship_state too: a convoy pair is led by another vessel's OwnShipState.
+      local m
+      for m in $2; do
+        rule publish "mmsi.$m" thrust_command coordination_status
+        rule subscribe "mmsi.$m" own_ship_state station_setpoint coordination_status \
+          static_voyage_data
+      done
+      for m in $3; do rule subscribe "mmsi.$m" position_report static_voyage_data own_ship_state; done ;;
     operator)
       rule publish "mmsi.*" station_setpoint
       rule subscribe "*" '*' ;;
@@ -182,8 +188,8 @@ cmd_issue() {
   local mmsi="" leader="" days=365 start="" end="" domain=""
   while [[ $# -gt 0 ]]; do
     case $1 in
-      --mmsi) mmsi=$2; shift 2 ;;
-      --leader-mmsi) leader=$2; shift 2 ;;
+      --mmsi) mmsi=${mmsi:+$mmsi }$2; shift 2 ;;
+      --leader-mmsi) leader=${leader:+$leader }$2; shift 2 ;;
       --days) days=$2; shift 2 ;;
       --start) start=$2; shift 2 ;;
       --end) end=$2; shift 2 ;;
@@ -194,10 +200,12 @@ cmd_issue() {
   [[ -f "$ca/identity_ca.key" ]] || die "issue: $dir has no CA (run: make-pki.sh init $dir)"
   [[ $name =~ ^[a-z][a-z0-9_-]*$ ]] || die "issue: identity name '$name' must match [a-z][a-z0-9_-]*"
   case $role in
-    leader|vessel) [[ $mmsi =~ ^[0-9]{9}$ ]] || die "issue: role $role needs --mmsi (9 digits), got '$mmsi'" ;;
+    leader|vessel) [[ $mmsi =~ ^[0-9]{9}$ ]] || die "issue: role $role needs one --mmsi (9 digits), got '$mmsi'" ;;
     follower)
-      [[ $mmsi =~ ^[0-9]{9}$ ]] || die "issue: role follower needs --mmsi of its vessel (9 digits), got '$mmsi'"
-      [[ $leader =~ ^[0-9]{9}$ ]] || die "issue: role follower needs --leader-mmsi (9 digits), got '$leader'" ;;
+      # Repeatable: a follower of several pairs (alongside-follower --pairs) needs every vessel
+      # and every leader of its pairs.
+      [[ $mmsi =~ ^[0-9]{9}( [0-9]{9})*$ ]] || die "issue: role follower needs --mmsi of its vessel (9 digits; repeat it for each vessel of a multi-pair follower), got '$mmsi'"
+      [[ $leader =~ ^[0-9]{9}( [0-9]{9})*$ ]] || die "issue: role follower needs --leader-mmsi (9 digits; repeatable), got '$leader'" ;;
     operator|observer|recorder|traffic|ais) ;;
     *) die "issue: unknown role '$role' (leader, vessel, follower, operator, observer, recorder, traffic, ais)" ;;
   esac

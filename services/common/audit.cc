@@ -60,6 +60,7 @@ void AuditLog::write(const AuditRecord& r) {
   if (!r.reason.empty()) j["reason"] = r.reason;
   if (!r.origin.empty()) j["origin"] = r.origin;
   if (!r.detail.empty()) j["detail"] = r.detail;
+  if (!r.pair.empty()) j["pair"] = r.pair;
   const std::string line =
       j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
   std::lock_guard<std::mutex> lock(mutex_);

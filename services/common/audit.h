@@ -37,6 +37,8 @@ struct AuditRecord {
   std::string reason{};             ///< why it was rejected (the gate's reason name)
   std::string origin{};             ///< who sent it: writer GUID, or console client
   std::string detail{};             ///< free text: values, limits
+  /// A multi-pair follower's pair (alongside-follower --pairs, issue 10); empty: not one.
+  std::string pair{};
 };
 
 /// An append-only JSON-lines file (or stderr). Thread-safe.

@@ -9,10 +9,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <fstream>
@@ -94,6 +96,9 @@ struct Stream {
 
 struct Child {
   const ProcessPlan* plan = nullptr;
+  /// A Discovery Server: in its own process group (signalled as a group, so that a wrapper such
+  /// as `fastdds discovery` and the server it runs go together), stopped after the processes.
+  const ServerPlan* server = nullptr;
   std::vector<std::string> argv;
   pid_t pid = -1;
   Stream out, err;  // out.fd stays -1 for a console process (stdout inherited)
@@ -129,12 +134,40 @@ class Fleet {
         epoch_unix_ns_, plan_.start_delay_s, plan_.stop_timeout_s, settings_.stop_on_failure,
         plan_.profiles.string(), settings_.log_dir.string());
 
-    children_.reserve(plan_.processes.size());
+    if (!plan_.discovery_servers.empty()) {
+      spdlog::info("discovery servers={} ROS_DISCOVERY_SERVER={} (every process is their client)",
+                   plan_.discovery_servers.size(), discovery_server_list(plan_));
+    } else if (const char* inherited = std::getenv("ROS_DISCOVERY_SERVER");
+               inherited != nullptr && *inherited != '\0') {
+      spdlog::warn(
+          "ROS_DISCOVERY_SERVER={} inherited from the environment: every process is a client of "
+          "those Discovery Servers, not on simple discovery (docs/discovery.md)",
+          inherited);
+    }
+    children_.reserve(plan_.processes.size() + plan_.discovery_servers.size());
+    // The servers first (the clients keep asking until one answers), then the processes.
+    server_plans_.reserve(plan_.discovery_servers.size());
+    for (const ServerPlan& s : plan_.discovery_servers) {
+      if (s.remote) continue;
+      ProcessPlan as_process;
+      as_process.name = s.name;
+      as_process.kind = ProcessKind::kOther;
+      as_process.binary = s.binary;
+      as_process.binary_from = s.binary_from;
+      server_plans_.push_back(std::move(as_process));
+      children_.push_back(std::make_unique<Child>());
+      Child& c = *children_.back();
+      c.plan = &server_plans_.back();
+      c.server = &s;
+      c.argv = on_host(plan_, s.host, server_command_line(s));
+      if (g_stop_signals.load() > 0 || stopping_) continue;
+      start(c);
+    }
     for (const ProcessPlan& p : plan_.processes) {
       children_.push_back(std::make_unique<Child>());
       Child& c = *children_.back();
       c.plan = &p;
-      c.argv = command_line(plan_, p, epoch_unix_ns_);
+      c.argv = on_host(plan_, p.host, command_line(plan_, p, epoch_unix_ns_));
       if (g_stop_signals.load() > 0 || stopping_) continue;  // stopped while starting
       start(c);
     }
@@ -169,10 +202,17 @@ class Fleet {
     sigemptyset(&empty);
     posix_spawnattr_setsigdefault(&attr, &defaults);
     posix_spawnattr_setsigmask(&attr, &empty);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+    int flags = POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK;
+    if (c.server != nullptr) {
+      posix_spawnattr_setpgroup(&attr, 0);  // its own group, led by itself: pgid = pid
+      flags |= POSIX_SPAWN_SETPGROUP;
+    }
+    posix_spawnattr_setflags(&attr, static_cast<short>(flags));
 
+    // A server gets the launcher's environment without ROS_DISCOVERY_SERVER (it is no client).
     std::vector<std::string> env_strings =
-        fleet_environment(plan_, *c.plan, epoch_unix_ns_, settings_.log_dir);
+        c.server != nullptr ? std::vector<std::string>{"ROS_DISCOVERY_SERVER="}
+                            : fleet_environment(plan_, *c.plan, epoch_unix_ns_, settings_.log_dir);
     std::vector<char*> envp;
     for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
       const std::string_view entry(*e);
@@ -208,11 +248,29 @@ class Fleet {
     }
     c.started = Clock::now();
     c.result = Result::kRunning;
+    // On a netns host argv is `ip netns exec NS program ...` (ip execs the program: c.pid is
+    // the program's); the log shows where it runs and the program's own arguments.
+    const std::string& host = c.server != nullptr ? c.server->host : c.plan->host;
+    const HostPlan* on = find_host(plan_, host);
+    const std::size_t skip = on != nullptr && !on->netns.empty() ? 5 : 1;
+    const std::string where =
+        on == nullptr ? std::string()
+                      : fmt::format(" host={}{}", on->name,
+                                    on->netns.empty() ? std::string() : " netns=" + on->netns);
+    const std::string shown_args = shell_quoted(
+        std::vector<std::string>(c.argv.begin() + static_cast<long>(skip), c.argv.end()));
+    if (c.server != nullptr) {
+      spdlog::info(
+          "started name={} pid={} kind=discovery_server pgid={} id={} listen={}:{}{} binary={} "
+          "binary_from={} log={} args={}",
+          c.plan->name, c.pid, c.pid, c.server->id, c.server->address, c.server->port, where,
+          c.plan->binary.string(), c.plan->binary_from, log_path.string(), shown_args);
+      return;
+    }
     spdlog::info(
-        "started name={} pid={} kind={} binary={} binary_from={} console={} log={} args={}",
-        c.plan->name, c.pid, kind_name(c.plan->kind), c.plan->binary.string(), c.plan->binary_from,
-        c.plan->console, log_path.string(),
-        shell_quoted(std::vector<std::string>(c.argv.begin() + 1, c.argv.end())));
+        "started name={} pid={} kind={}{} binary={} binary_from={} console={} log={} args={}",
+        c.plan->name, c.pid, kind_name(c.plan->kind), where, c.plan->binary.string(),
+        c.plan->binary_from, c.plan->console, log_path.string(), shown_args);
   }
 
   void fail_to_start(Child& c, const std::string& why) {
@@ -234,17 +292,54 @@ class Fleet {
     spdlog::info("stopping reason={} running={} stop_timeout_s={}", reason, running,
                  plan_.stop_timeout_s);
     for (auto& c : children_) {
-      if (c->result != Result::kRunning) continue;
+      if (c->result != Result::kRunning || c->server != nullptr) continue;
       ::kill(c->pid, SIGTERM);
+      c->term_sent = true;
+    }
+    // The Discovery Servers go once every process has ended (stop_servers_when_alone).
+  }
+
+  /// Signals a child: a server's whole process group, a process itself.
+  static void signal_child(const Child& c, int sig) {
+    ::kill(c.server != nullptr ? -c.pid : c.pid, sig);
+  }
+
+  bool any_process_running() const {
+    for (const auto& c : children_) {
+      if (c->server == nullptr && c->result == Result::kRunning) return true;
+    }
+    return false;
+  }
+
+  /// Once no process runs any more (stopped, or at the end of duration_s), the Discovery
+  /// Servers are stopped: SIGINT to each one's group (the servers' own clean stop), SIGKILL
+  /// after stop_timeout_s.
+  void stop_servers_when_alone() {
+    if (servers_stopping_ || any_process_running()) return;
+    bool any = false;
+    for (auto& c : children_) any = any || (c->server != nullptr && c->result == Result::kRunning);
+    if (!any) return;
+    servers_stopping_ = true;
+    servers_kill_deadline_ =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                           std::chrono::duration<double>(plan_.stop_timeout_s));
+    spdlog::info("stopping discovery servers (every process has ended) stop_timeout_s={}",
+                 plan_.stop_timeout_s);
+    for (auto& c : children_) {
+      if (c->server == nullptr || c->result != Result::kRunning) continue;
+      signal_child(*c, SIGINT);
       c->term_sent = true;
     }
   }
 
-  void kill_remaining(const std::string& why) {
+  /// SIGKILL to the running processes, and to the servers too when `servers`.
+  void kill_remaining(const std::string& why, bool servers = true) {
     for (auto& c : children_) {
       if (c->result != Result::kRunning || c->kill_sent) continue;
-      spdlog::error("killing name={} pid={} reason={} (SIGKILL)", c->plan->name, c->pid, why);
-      ::kill(c->pid, SIGKILL);
+      if (c->server != nullptr && !servers) continue;
+      spdlog::error("killing name={} pid={} reason={} (SIGKILL{})", c->plan->name, c->pid, why,
+                    c->server != nullptr ? " to its process group" : "");
+      signal_child(*c, SIGKILL);
       c->kill_sent = true;
     }
   }
@@ -331,8 +426,8 @@ class Fleet {
           "within stop_timeout_s={})",
           c.plan->name, c.pid, runtime_s, plan_.stop_timeout_s);
     } else if (exited && code == 0) {
-      c.result = stopping_ ? Result::kStopped : Result::kOk;
-      if (!stopping_ && plan_.duration_s == 0.0) {
+      c.result = stopping_ || c.term_sent ? Result::kStopped : Result::kOk;
+      if (!stopping_ && !c.term_sent && (plan_.duration_s == 0.0 || c.server != nullptr)) {
         spdlog::warn(
             "process exited name={} pid={} code=0 runtime_s={:.3f} (before the fleet "
             "was stopped)",
@@ -341,7 +436,8 @@ class Fleet {
         spdlog::info("process exited name={} pid={} code=0 runtime_s={:.3f}", c.plan->name, c.pid,
                      runtime_s);
       }
-    } else if (stopping_ && c.term_sent && (sig == SIGTERM || sig == SIGINT)) {
+    } else if ((stopping_ || c.server != nullptr) && c.term_sent &&
+               (sig == SIGTERM || sig == SIGINT)) {
       // Killed by our own stop signal before it had its handler in place: a stop, not a death.
       c.result = Result::kStopped;
       spdlog::info("process exited name={} pid={} signal={} runtime_s={:.3f} (on stop)",
@@ -352,6 +448,14 @@ class Fleet {
                     c.pid, exited ? fmt::format("code={}", code) : "signal=" + signal_name(sig),
                     runtime_s, c.last_lines.size());
       for (const auto& line : c.last_lines) spdlog::error("  [{}] {}", c.plan->name, line);
+      if (c.server != nullptr) {
+        // Its group too: a wrapper's server (fastdds discovery) must not outlive it.
+        signal_child(c, SIGKILL);
+        spdlog::warn(
+            "discovery server gone name={} id={}: the processes keep their matches and use the "
+            "other servers for new peers",
+            c.plan->name, c.server->id);
+      }
     }
     if (c.result == Result::kFailed || c.result == Result::kKilled) any_failed_ = true;
     if (c.result == Result::kFailed && !stopping_) {
@@ -375,6 +479,7 @@ class Fleet {
         running = running || c->result == Result::kRunning;
         open = open || c->out.fd >= 0 || c->err.fd >= 0;
       }
+      stop_servers_when_alone();
       const auto now = Clock::now();
       if (!running) {
         if (!open) return;
@@ -387,7 +492,12 @@ class Fleet {
           return;
         }
       }
-      if (stopping_ && running && now >= kill_deadline_) kill_remaining("stop_timeout");
+      if (stopping_ && any_process_running() && now >= kill_deadline_) {
+        kill_remaining("stop_timeout", /*servers=*/false);
+      }
+      if (servers_stopping_ && running && now >= servers_kill_deadline_) {
+        kill_remaining("stop_timeout");
+      }
 
       std::vector<pollfd> fds{{g_wake_pipe[0], POLLIN, 0}};
       std::vector<std::pair<Child*, Stream*>> owners{{nullptr, nullptr}};
@@ -399,10 +509,14 @@ class Fleet {
         }
       }
       int timeout_ms = 500;
-      if (stopping_ && running && now < kill_deadline_) {
+      for (const auto& [active, deadline] :
+           {std::pair{stopping_ && running, kill_deadline_},
+            std::pair{servers_stopping_ && running, servers_kill_deadline_}}) {
+        if (!active || now >= deadline) continue;
         const auto left =
-            std::chrono::duration_cast<std::chrono::milliseconds>(kill_deadline_ - now).count();
-        timeout_ms = static_cast<int>(std::clamp<long long>(left + 1, 1, 500));
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count();
+        timeout_ms =
+            std::min(timeout_ms, static_cast<int>(std::clamp<long long>(left + 1, 1, 500)));
       }
       const int n = ::poll(fds.data(), fds.size(), timeout_ms);
       if (n < 0 && errno != EINTR) {
@@ -445,7 +559,10 @@ class Fleet {
   const LaunchSettings& settings_;
   std::int64_t epoch_unix_ns_ = 0;
   std::vector<std::unique_ptr<Child>> children_;
+  std::vector<ProcessPlan> server_plans_;  ///< the servers' names and binaries, as Child wants
   bool stopping_ = false;
+  bool servers_stopping_ = false;
+  Clock::time_point servers_kill_deadline_;
   bool any_failed_ = false;
   std::string stop_reason_;
   Clock::time_point kill_deadline_;

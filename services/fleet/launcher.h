@@ -11,6 +11,18 @@
 // exit code. The kernel queues the group's SIGINT on every member at once, so by the time the
 // launcher can reap a child that stopped on it, its own handler has run: such an exit counts as
 // "stopped", not "died".
+//
+// Discovery Servers (deployment discovery_server, docs/discovery.md) start before the processes,
+// each in a process group of its own (so a terminal's Ctrl-C does not reach them: they must
+// outlive the processes' own shutdown), and are stopped, group-wide, with SIGINT once every
+// process has ended (SIGKILL to the group after stop_timeout_s). A server that dies while the
+// fleet runs is reported like any process (and its group killed); the processes keep running.
+//
+// Hosts (deployment host, docs/hosts.md): a process or server on a host with a netns is spawned
+// as `ip netns exec NETNS program args...` (plan.ip_binary; check_hosts_runnable first). ip
+// enters the namespace and execs the program in the same process, so the pid the launcher gets
+// is the program's: its signals, process group (the launcher's for a process, its own for a
+// server), exit status and pipes are as without a host. Only the network differs.
 
 #include <filesystem>
 

@@ -4,7 +4,13 @@
 // process's output, reports a process that ends, and stops everything on SIGINT / SIGTERM.
 //
 //   alongside-fleet DEPLOYMENT.pbtxt [--check] [--log-dir DIR] [--bin-dir DIR]
-//                   [--stop-on-failure] [--log-level L]
+//                   [--stop-on-failure] [--log-level L] [--domain N] [--duration-s S]
+//   alongside-fleet DEPLOYMENT.pbtxt --emit-systemd DIR [--host NAME] [--systemd-templates DIR]
+//
+// Hosts (issue 10, docs/hosts.md): a process or Discovery Server on a host with a netns is
+// started through `ip netns exec NETNS` (root needed); --emit-systemd writes, per host, the
+// systemd units and environment files that run the deployment on real hosts, and launches
+// nothing.
 //
 // Output: the launcher's own log (and fleet.log in the log directory) and every child line
 // prefixed "[name] " on stderr; every child line also in <log_dir>/<name>.log; a console
@@ -21,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -61,6 +68,10 @@ int run(int argc, char** argv) {
   std::string bin_dir;
   bool stop_on_failure = false;
   std::optional<int> domain_override;
+  std::optional<double> duration_override;
+  std::string emit_dir;
+  std::string emit_host;
+  std::string templates_dir;
   std::string log_level = "info";
   app.add_option("deployment", deployment_file,
                  "Deployment file (Protobuf text format, services/fleet/deployment.proto), e.g. "
@@ -82,6 +93,22 @@ int run(int argc, char** argv) {
                  "DDS domain for every process, 0..232, instead of the deployment's (two fleets on "
                  "one network)")
       ->check(CLI::Range(0, 232));
+  app.add_option("--duration-s", duration_override,
+                 "Scenario seconds every process runs, >= 0 (0: until stopped), instead of the "
+                 "deployment's duration_s")
+      ->check(CLI::NonNegativeNumber);
+  auto* emit = app.add_option(
+      "--emit-systemd", emit_dir,
+      "Write the systemd units and environment files that run the deployment on its hosts, one "
+      "directory per host (docs/hosts.md), and exit; starts nothing");
+  app.add_option("--host", emit_host,
+                 "With --emit-systemd: only this host's directory (\"local\": what names no host)")
+      ->needs(emit);
+  app.add_option("--systemd-templates", templates_dir,
+                 "With --emit-systemd: the alongside-<kind>@.service templates (default: "
+                 "../systemd next to the deployment file, else the source tree's deploy/systemd, "
+                 "else /usr/local/share/alongside/systemd)")
+      ->needs(emit);
   SecurityChoice security;
   std::string security_dir;
   app.add_option("--security-dir", security_dir,
@@ -120,6 +147,62 @@ int run(int argc, char** argv) {
   }
   plan.stop_on_failure = plan.stop_on_failure || stop_on_failure;
   if (domain_override) plan.domain = *domain_override;
+  if (duration_override) plan.duration_s = *duration_override;
+
+  if (!emit_dir.empty()) {
+    fs::path templates = templates_dir;
+    if (templates.empty()) {
+      for (const fs::path& candidate :
+           {plan.file.parent_path() / ".." / "systemd",
+            fs::path(ALONGSIDE_DEFAULT_PROFILES_FILE).parent_path().parent_path() / "systemd",
+            fs::path("/usr/local/share/alongside/systemd")}) {
+        if (fs::is_regular_file(candidate / "alongside-leader@.service", ec)) {
+          templates = candidate.lexically_normal();
+          break;
+        }
+      }
+    }
+    try {
+      const std::vector<EmittedFile> files = systemd_files(plan, templates, emit_host);
+      for (const EmittedFile& f : files) {
+        const fs::path path = fs::path(emit_dir) / f.path;
+        fs::create_directories(path.parent_path());
+        std::ofstream out(path, std::ios::out | std::ios::trunc);
+        out << f.text;
+        out.close();
+        if (!out) throw std::runtime_error("cannot write " + path.string());
+        if (f.executable) {
+          fs::permissions(path,
+                          fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
+                          fs::perm_options::add);
+        }
+        std::cout << path.string() << "\n";
+      }
+      spdlog::info("emitted systemd files={} dir={} templates={} (install.sh per host)",
+                   files.size(), emit_dir, templates.string());
+    } catch (const DeploymentError& e) {
+      std::istringstream lines(e.what());
+      for (std::string line; std::getline(lines, line);) {
+        spdlog::error("cannot emit systemd files: {}", line);
+      }
+      return kFleetBadInput;
+    } catch (const std::exception& e) {
+      spdlog::error("cannot emit systemd files: {}", e.what());
+      return kFleetBadInput;
+    }
+    return kFleetOk;
+  }
+
+  // Hosts standing in as network namespaces: they must exist, and we must be root.
+  try {
+    check_hosts_runnable(plan);
+  } catch (const DeploymentError& e) {
+    std::istringstream lines(e.what());
+    for (std::string line; std::getline(lines, line);) {
+      spdlog::error("deployment rejected: {}", line);
+    }
+    return kFleetBadInput;
+  }
   const fs::path want_log_dir = !log_dir.empty()        ? fs::absolute(log_dir)
                                 : !plan.log_dir.empty() ? plan.log_dir
                                                         : default_log_dir(plan.name);
@@ -134,10 +217,22 @@ int run(int argc, char** argv) {
               << "# log_dir " << want_log_dir.string() << "\n"
               << "# epoch = launch + " << plan.start_delay_s << " s (here: " << epoch_unix_ns
               << ")\n";
+    for (const ServerPlan& s : plan.discovery_servers) {
+      std::cout << "# " << s.name << ": discovery server id=" << s.id << " " << s.address << ":"
+                << s.port << (s.host.empty() ? std::string() : " host=" + s.host)
+                << (s.remote ? " remote (not started here)\n" : "\n");
+      if (!s.remote)
+        std::cout << shell_quoted(on_host(plan, s.host, server_command_line(s))) << "\n";
+    }
+    if (!plan.discovery_servers.empty()) {
+      std::cout << "# every process: ROS_DISCOVERY_SERVER=" << discovery_server_list(plan) << "\n";
+    }
     for (const ProcessPlan& p : plan.processes) {
       std::cout << "# " << p.name << ": kind=" << kind_name(p.kind)
+                << (p.host.empty() ? std::string() : " host=" + p.host)
                 << " binary_from=" << p.binary_from << (p.console ? " console" : "") << "\n"
-                << shell_quoted(command_line(plan, p, epoch_unix_ns)) << "\n";
+                << shell_quoted(on_host(plan, p.host, command_line(plan, p, epoch_unix_ns)))
+                << "\n";
     }
     return kFleetOk;
   }

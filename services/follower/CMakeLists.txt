@@ -6,6 +6,34 @@ target_include_directories(alongside_follower_core PUBLIC $<BUILD_INTERFACE:${PR
 target_link_libraries(alongside_follower_core PUBLIC alongside::sim alongside::ais)
 alongside_target_options(alongside_follower_core)
 
+# --- alongside::follower_pairs: the --pairs file (pairs.proto, text format) and the checks
+# between pairs of one leader (issue 10). Generated as services/fleet does deployment.proto.
+get_filename_component(_follower_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+set(_pairs_gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen")
+set(_pairs_proto "${CMAKE_CURRENT_SOURCE_DIR}/pairs.proto")
+set(_pairs_pb_h "${_pairs_gen_dir}/services/follower/pairs.pb.h")
+set(_pairs_pb_cc "${_pairs_gen_dir}/services/follower/pairs.pb.cc")
+set(_pairs_pb_incs "$<TARGET_PROPERTY:protobuf::libprotobuf,INTERFACE_INCLUDE_DIRECTORIES>")
+add_custom_command(
+  OUTPUT "${_pairs_pb_h}" "${_pairs_pb_cc}"
+  COMMAND protobuf::protoc "--cpp_out=${_pairs_gen_dir}" "-I${_follower_root}"
+          "$<$<BOOL:${_pairs_pb_incs}>:-I$<JOIN:${_pairs_pb_incs},;-I>>" "${_pairs_proto}"
+  DEPENDS "${_pairs_proto}" protobuf::protoc
+  COMMENT "Generating C++ from services/follower/pairs.proto"
+  COMMAND_EXPAND_LISTS
+  VERBATIM)
+add_library(alongside_follower_pairs_proto OBJECT "${_pairs_pb_cc}" "${_pairs_pb_h}")
+target_include_directories(alongside_follower_pairs_proto SYSTEM PUBLIC
+                           "$<BUILD_INTERFACE:${_pairs_gen_dir}>")
+target_link_libraries(alongside_follower_pairs_proto PUBLIC protobuf::libprotobuf)
+add_library(alongside_follower_pairs pairs.cc)
+add_library(alongside::follower_pairs ALIAS alongside_follower_pairs)
+target_include_directories(alongside_follower_pairs PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(alongside_follower_pairs
+  PUBLIC alongside::control Eigen3::Eigen
+  PRIVATE alongside_follower_pairs_proto protobuf::libprotobuf)
+alongside_target_options(alongside_follower_pairs)
+
 # alongside::follower_options: alongside-follower's command line (CLI11) and its FollowerConfig,
 # shared by the live follower and --rerun.
 add_library(alongside_follower_options follower_options.cc)
@@ -27,7 +55,8 @@ alongside_target_options(alongside_follower_rerun)
 # --rerun LOG re-runs a recorded MCAP log offline.
 add_executable(alongside-follower main.cc)
 target_link_libraries(alongside-follower PRIVATE
-  alongside::follower_core alongside::follower_options alongside::follower_rerun alongside::sim
+  alongside::follower_core alongside::follower_options alongside::follower_rerun
+  alongside::follower_pairs alongside::sim
   alongside::config alongside::ais alongside::dds alongside::dds_runtime alongside::scaled_clock
   alongside::service_common spdlog::spdlog CLI11::CLI11)
 # The log reader (common/record read_voyage, issue 8) once it is built.

@@ -683,6 +683,7 @@ std::optional<std::string> StationControl::check_distance(
     return "distance_m " + std::to_string(offset.distance_m) + " is under the minimum separation " +
            std::to_string(setup_.min_separation_m) + " m";
   }
+  if (guard_) return guard_(offset);
   return std::nullopt;
 }
 
@@ -773,6 +774,9 @@ CommandOutcome StationControl::apply(const ais::StationSetpoint& sp, ais::Coordi
       if (!(away.distance_m > here.distance_m)) {
         return refused("break-away distance " + std::to_string(away.distance_m) +
                        " m is not beyond the station's " + std::to_string(here.distance_m) + " m");
+      }
+      if (guard_) {
+        if (auto why = guard_(away)) return refused("break-away " + *why);
       }
       glide_to(away);
       kept_ = here;

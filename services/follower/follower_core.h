@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -564,6 +565,14 @@ class StationControl {
   /// What happened inside step() for the log (the switch, the end of its cross-fade); cleared.
   std::vector<std::string> take_notes();
 
+  /// A further check of every station an operator's setpoint would put in force or keep
+  /// (kSetStation, kApproach and kBreakAway's break-away station; not the SAFE policy's
+  /// automatic break-away): a reason refuses the setpoint. Issue 10: the pairs of one leader keep
+  /// a minimum separation between their stations (pairs.h check_station_against).
+  using StationGuard =
+      std::function<std::optional<std::string>(const control::ReferenceOffset& station)>;
+  void set_station_guard(StationGuard guard) { guard_ = std::move(guard); }
+
   /// The scheme in charge (whose estimates the status reports).
   sim::Scheme scheme() const { return setup_.scheme; }
   sim::Feedback feedback() const { return setup_.feedback; }
@@ -600,6 +609,7 @@ class StationControl {
   std::optional<Eigen::Vector3d> leader_estimate_n_;
   bool estimator_cold_ = true;  ///< no step with a leader pose since the (re)start
   std::vector<std::string> notes_;
+  StationGuard guard_;
 };
 
 /// Everything a CoordinationStatus says, from the follower's state.

@@ -153,6 +153,16 @@ void add_follower_options(CLI::App& app, FollowerOptions& o,
                  "operator switches to that scheme (default: the running scenario's gains; the "
                  "thesis tunes each scheme apart, e.g. t5.2's for t5.1)");
   service::add_audit_option(app, o.audit_log);
+  app.add_option("--pairs", o.pairs_file,
+                 "Run several coordination pairs in this one follower (issue 10): FILE lists "
+                 "them in protobuf text format (services/follower/pairs.proto: per pair a name, "
+                 "leader_mmsi, vessel_mmsi, leader_source report or vessel (a convoy: another "
+                 "vessel's OwnShipState leads), config and set on top of --config / --set; "
+                 "min_separation_m between the vessels of pairs with one leader). Excludes "
+                 "--leader-mmsi, --vessel-mmsi and --rerun; every other option applies to "
+                 "every pair")
+      ->check(CLI::ExistingFile)
+      ->type_name("FILE");
 }
 
 void add_rerun_options(CLI::App& app, RerunOptions& o) {

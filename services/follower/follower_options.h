@@ -53,6 +53,9 @@ struct FollowerOptions {
   LeaderLink leader_link = LeaderLink::kFleet;
   /// --audit-log (service::add_audit_option): "" none, "-" stderr.
   std::string audit_log;
+  /// --pairs FILE (issue 10, pairs.proto): several pairs in one follower; "": one pair from
+  /// --leader-mmsi / --vessel-mmsi.
+  std::string pairs_file;
 };
 
 /// The re-run's own options (--rerun LOG and what goes with it).

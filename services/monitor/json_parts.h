@@ -21,7 +21,8 @@ json or_null(const std::optional<T>& v) {
 /// age_s = now_t_s - at_t_s (the console's Ship).
 json ship(const std::optional<ShipStatus>& ship, bool vessel, std::optional<double> now_t_s);
 json offset(const control::ReferenceOffset& o);
-/// The JSON Lines `follower` object (plus broken_away).
+/// The JSON Lines `follower` object (plus broken_away, nearest_follower_mmsi,
+/// nearest_follower_distance_m, separation_alarm, pair_failed).
 json follower(const FollowerStatus& f);
 json formation(const std::optional<FormationSample>& f);
 json formation_stats(const FormationStats& st);

@@ -1191,7 +1191,10 @@ std::string render_display(const Snapshot& s, bool ansi) {
       << f.reports_rejected << "/" << f.reports_lost << " (recv/rej/lost)  deadline missed "
       << f.reports_deadline_missed << "  leader " << (f.leader_alive ? "alive" : "NOT ALIVE")
       << "  commands " << f.commands_sent << "  sat " << fmt("%.0f", f.saturation_fraction * 100.0)
-      << " %" << (f.broken_away ? "  [BROKEN AWAY]" : "") << "\n";
+      << " %" << (f.broken_away ? "  [BROKEN AWAY]" : "")
+      << (f.separation_alarm ? "  [TOO CLOSE TO " + std::to_string(f.nearest_follower_mmsi) + "]"
+                             : "")
+      << (f.pair_failed ? "  [PAIR FAILED]" : "") << "\n";
   } else {
     o << "follower  not seen\n";
   }
@@ -1317,7 +1320,11 @@ json follower(const FollowerStatus& fs) {
           {"commands_deadline_missed", f.commands_deadline_missed},
           {"saturation_fraction", f.saturation_fraction},
           {"age_s", fs.age_s},
-          {"broken_away", f.broken_away}};
+          {"broken_away", f.broken_away},
+          {"nearest_follower_mmsi", f.nearest_follower_mmsi},
+          {"nearest_follower_distance_m", f.nearest_follower_distance_m},
+          {"separation_alarm", f.separation_alarm},
+          {"pair_failed", f.pair_failed}};
 }
 
 json formation(const std::optional<FormationSample>& f) {

@@ -64,3 +64,4 @@ alongside_target_options(alongside_record_bench)
 add_test(NAME record_bench_smoke COMMAND alongside_record_bench --smoke)
 set_tests_properties(record_bench_smoke PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 120
   ENVIRONMENT "ALONGSIDE_INSECURE=1")
+add_subdirectory(scale)

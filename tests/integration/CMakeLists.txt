@@ -127,3 +127,25 @@ target_compile_definitions(record_replay_test PRIVATE
 add_dependencies(record_replay_test alongside-fleet alongside-leader alongside-vessel
   alongside-follower alongside-record alongside-replay)
 # (tests/CMakeLists.txt adds the dependency on the Node packages once tests/interop exists.)
+
+# Discovery at scale (issue 10, docs/discovery.md): the fleet through a Discovery Server pair.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/discovery_server_test.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/discovery_server_test.cmake)
+endif()
+
+# alongside-follower --pairs (issue 10): one real follower running three pairs (a shared leader
+# with a minimum separation, a convoy) and three real vessels; the test plays the leader.
+alongside_add_gtest(follower_pairs_test
+  SOURCES follower_pairs_test.cc
+  LIBS alongside::config alongside::ais alongside::dds alongside::dds_runtime
+    alongside::scaled_clock
+  LABELS integration
+  RESOURCE_LOCK alongside_whole_fleet)
+target_compile_definitions(follower_pairs_test PRIVATE
+  ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>"
+  ALONGSIDE_PROFILES_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/alongside_profiles.xml")
+add_dependencies(follower_pairs_test alongside-follower alongside-vessel)
+# The multi-host test (issue 10: network namespaces as hosts, root).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.cc)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.cmake OPTIONAL)
+endif()

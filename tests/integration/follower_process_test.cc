@@ -424,6 +424,7 @@ TEST(FollowerProcess, HelpListsEveryOption) {
                              "--start-standby",
                              "--switch-ramp-s",
                              "--switch-config",
+                             "--pairs",
                              "--help"}) {
     EXPECT_NE(out.find(option), std::string::npos) << option << " missing from\n" << out;
   }

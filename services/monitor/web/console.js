@@ -1710,6 +1710,9 @@ const coord = {
       setAttr(modeEl, 'data-mode', String(f.mode));
       let sub = m[2];
       if (f.broken_away) sub = sub ? `${sub}; broken away` : 'broken away';
+      if (f.separation_alarm && isNum(f.nearest_follower_distance_m))
+        sub = `${sub ? `${sub}; ` : ''}${f.nearest_follower_distance_m.toFixed(1)} m from ${f.nearest_follower_mmsi}`;
+      if (f.pair_failed) sub = `${sub ? `${sub}; ` : ''}pair failed, not commanding`;
       if (isNum(f.age_s) && f.age_s > 2)
         sub = `${sub ? `${sub}; ` : ''}status ${f.age_s.toFixed(1)} s old`;
       setText($('mode-sub'), sub);

@@ -438,6 +438,15 @@ TEST(AisLinkValidateTest, ThrustSetpointStatus) {
   st.reference_distance_m = -0.5;
   EXPECT_EQ(validate(st).error().field, "CoordinationStatus.reference_distance_m");
   st.reference_distance_m = 0.0;
+  st.nearest_follower_distance_m = kNan;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.nearest_follower_distance_m");
+  st.nearest_follower_distance_m = -1.0;
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.nearest_follower_distance_m");
+  st.nearest_follower_distance_m = 12.0;
+  st.nearest_follower_mmsi = 12;  // 0 is "none"; anything else must be an MMSI
+  EXPECT_EQ(validate(st).error().field, "CoordinationStatus.nearest_follower_mmsi");
+  st.nearest_follower_mmsi = 257'000'003;
+  EXPECT_TRUE(validate(st).ok());
   // The QoS event counts and leader_alive: every value is valid.
   st.reports_deadline_missed = UINT64_MAX;
   st.reports_dds_lost = UINT64_MAX;

@@ -172,6 +172,10 @@ ais::CoordinationStatus plain_status() {
   s.leader_estimate_longitude_deg = 10.3951;
   s.leader_estimate_heading_rad = 1.25;
   s.broken_away = true;
+  s.nearest_follower_mmsi = 257000003;
+  s.nearest_follower_distance_m = 12.25;
+  s.separation_alarm = true;
+  s.pair_failed = true;
   return s;
 }
 

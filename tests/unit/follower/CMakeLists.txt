@@ -24,3 +24,12 @@ if(TARGET alongside_record AND TARGET alongside_mcap)
     ALONGSIDE_FOLLOWER_BIN="$<TARGET_FILE:alongside-follower>")
   add_dependencies(follower_rerun_log_test alongside-follower)
 endif()
+
+# alongside-follower --pairs (issue 10): the pairs file, the checks between pairs of one leader
+# and the station guard.
+alongside_add_gtest(follower_pairs_file_test
+  SOURCES pairs_test.cc
+  LIBS alongside::follower_pairs alongside::follower_core alongside::config
+  LABELS unit)
+target_compile_definitions(follower_pairs_file_test PRIVATE
+  ALONGSIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -138,6 +138,10 @@ inline ais::CoordinationStatus sample_coordination_status(std::uint64_t seq = 21
   c.leader_estimate_longitude_deg = 10.4;
   c.leader_estimate_heading_rad = 6.0;
   c.broken_away = true;
+  c.nearest_follower_mmsi = 257000003;
+  c.nearest_follower_distance_m = 27.5;
+  c.separation_alarm = true;
+  c.pair_failed = true;
   return c;
 }
 
