@@ -294,6 +294,10 @@ class PairsFleet {
     o.domain_id = testing::test_domain();
     o.profiles_file = ALONGSIDE_PROFILES_FILE;
     o.insecure = true;  // the processes run insecure too (ALONGSIDE_INSECURE=1)
+    // UDP only: this test SIGKILLs a vessel, and Fast DDS 2.9.1's shared-memory transport then
+    // may lock a mutex in the dead peer's unmapped segment when this participant goes (seen
+    // once in CI: SIGSEGV in pthread_mutex_clocklock at the end of the test).
+    o.profile = "alongside_participant_udp";
     return o;
   }
 
@@ -409,7 +413,14 @@ TEST(FollowerPairs, ThreePairsWithAConvoyAndASharedLeaderConvergeAlarmAndStayIso
   EXPECT_GT(fleet.newest.at(kV1).own_states_received, *own_at_from);
   EXPECT_FALSE(fleet.newest.at(kV2).pair_failed);
 
-  // 5. SIGTERM: a clean stop, one summary line per pair and the audit records of the pairs.
+  // 5. SIGTERM: a clean stop, one summary line per pair and the audit records of the pairs
+  // (the vessels stop first, as a fleet does; they exit 0 too).
+  for (const std::uint32_t v : {kV1, kV3}) {
+    fleet.vessel(v).signal(SIGTERM);
+    const std::optional<int> vessel_code = fleet.vessel(v).wait(30s);
+    ASSERT_TRUE(vessel_code.has_value()) << v;
+    EXPECT_EQ(*vessel_code, 0) << v;
+  }
   fleet.follower().signal(SIGTERM);
   const std::optional<int> code = fleet.follower().wait(30s);
   ASSERT_TRUE(code.has_value()) << fleet.logs();
